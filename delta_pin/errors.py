@@ -1,0 +1,241 @@
+"""The exceptions of delta-pin: one root, :class:`DeltaError`, and subclasses
+that carry the offending data so that callers can react to it.
+
+Errors raised by Pinocchio, MuJoCo or the viewer are wrapped in one of these
+(with the original as ``__cause__``) so that users only have to catch ours.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "DeltaError",
+    "InvalidParameterError",
+    "InvalidInputError",
+    "UnreachablePoseError",
+    "SingularityError",
+    "AssemblyError",
+    "ModelFileError",
+    "ClosureViolationError",
+    "SimulationDivergedError",
+    "TrajectoryError",
+    "WorkspaceViolationError",
+    "ControllerConfigError",
+    "ViewerError",
+    "OptionalDependencyError",
+]
+
+
+class DeltaError(Exception):
+    """Root of every error raised by delta-pin."""
+
+
+class InvalidParameterError(DeltaError, ValueError):
+    """A parameter has a value outside its valid range.
+
+    Attributes:
+        name: the parameter's name (e.g. ``"L"``).
+        value: the offending value.
+        valid: a human-readable description of what is valid.
+    """
+
+    def __init__(self, name: str, value: Any, valid: str) -> None:
+        self.name = name
+        self.value = value
+        self.valid = valid
+        super().__init__(f"invalid {name}={value!r}: {valid}")
+
+
+class InvalidInputError(DeltaError, ValueError):
+    """An array argument has the wrong shape, or holds NaN or inf.
+
+    Attributes:
+        name: the argument's name.
+        value: the offending value (as given).
+        valid: what was expected.
+    """
+
+    def __init__(self, name: str, value: Any, valid: str) -> None:
+        self.name = name
+        self.value = value
+        self.valid = valid
+        shown = np.array2string(np.asarray(value), threshold=12) if _is_arraylike(value) else value
+        super().__init__(f"invalid {name}={shown}: {valid}")
+
+
+class UnreachablePoseError(DeltaError, ValueError):
+    """A platform position no chain configuration reaches.
+
+    Attributes:
+        point: the platform position [m] (shape (3,)).
+        chain: the first chain (1, 2 or 3) that cannot reach it.
+        index: index of the point in a batch (``None`` for a single point).
+    """
+
+    def __init__(self, point: Any, chain: int, index: int | None = None, detail: str = "") -> None:
+        self.point = np.asarray(point, dtype=float)
+        self.chain = chain
+        self.index = index
+        where = "" if index is None else f" (batch index {index})"
+        extra = f": {detail}" if detail else ""
+        super().__init__(
+            f"platform position {np.array2string(self.point, precision=6)} m{where} is out of "
+            f"reach of chain {chain}{extra}"
+        )
+
+
+class SingularityError(DeltaError, ArithmeticError):
+    """A configuration at (or numerically at) a kinematic singularity.
+
+    Attributes:
+        q: the actuated angles [rad] (shape (3,)).
+        kind: ``"serial"`` (an arm aligned with its forearm: workspace boundary)
+            or ``"parallel"`` (the forearm directions are linearly dependent).
+        measure: the value of the singularity measure that failed.
+        index: index in a batch, or ``None``.
+    """
+
+    def __init__(self, q: Any, kind: str, measure: float, index: int | None = None) -> None:
+        self.q = np.asarray(q, dtype=float)
+        self.kind = kind
+        self.measure = float(measure)
+        self.index = index
+        where = "" if index is None else f" (batch index {index})"
+        super().__init__(
+            f"{kind} singularity at q={np.array2string(self.q, precision=6)} rad{where} "
+            f"(measure {self.measure:.3e})"
+        )
+
+
+class AssemblyError(DeltaError, ValueError):
+    """Actuated angles for which the three forearms cannot meet at one platform.
+
+    Attributes:
+        q: the actuated angles [rad] (shape (3,)).
+        index: index in a batch, or ``None``.
+    """
+
+    def __init__(self, q: Any, detail: str, index: int | None = None) -> None:
+        self.q = np.asarray(q, dtype=float)
+        self.index = index
+        where = "" if index is None else f" (batch index {index})"
+        super().__init__(
+            f"actuated angles q={np.array2string(self.q, precision=6)} rad{where} do not "
+            f"assemble: {detail}"
+        )
+
+
+class ModelFileError(DeltaError, OSError):
+    """A model file (URDF, YAML, SRDF, MJCF) is missing or cannot be read.
+
+    Attributes:
+        path: the file.
+        reason: what went wrong.
+    """
+
+    def __init__(self, path: Any, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(f"{path}: {reason}")
+
+
+class ClosureViolationError(DeltaError, ValueError):
+    """A state is off the closure manifold.
+
+    Attributes:
+        residual: the largest closure position residual [m].
+        tolerance: the tolerance it exceeded [m].
+    """
+
+    def __init__(self, residual: float, tolerance: float, what: str = "configuration") -> None:
+        self.residual = float(residual)
+        self.tolerance = float(tolerance)
+        super().__init__(
+            f"{what} is off the closure manifold: residual {self.residual:.3e} "
+            f"> tolerance {self.tolerance:.3e}"
+        )
+
+
+class SimulationDivergedError(DeltaError, RuntimeError):
+    """A simulation left the valid state space (NaN, closure blow-up, ...).
+
+    The trajectory computed so far is kept in ``partial``.
+
+    Attributes:
+        time: simulated time [s] at which divergence was detected.
+        q, v: the state at that time.
+        reason: what was detected.
+        partial: the result recorded up to that time (or ``None``).
+    """
+
+    def __init__(
+        self, time: float, q: Any, v: Any, reason: str, partial: Any | None = None
+    ) -> None:
+        self.time = float(time)
+        self.q = np.asarray(q, dtype=float).copy()
+        self.v = np.asarray(v, dtype=float).copy()
+        self.reason = reason
+        self.partial = partial
+        super().__init__(f"simulation diverged at t={self.time:.6f} s: {reason}")
+
+
+class TrajectoryError(DeltaError, ValueError):
+    """A trajectory description is invalid (file, fields, durations)."""
+
+
+class WorkspaceViolationError(TrajectoryError):
+    """A trajectory leaves the workspace (with its margin).
+
+    Attributes:
+        time: first offending time [s].
+        point: the platform position there [m].
+        reason: what failed (unreachable chain, joint margin, ...).
+    """
+
+    def __init__(self, time: float, point: Any, reason: str) -> None:
+        self.time = float(time)
+        self.point = np.asarray(point, dtype=float)
+        self.reason = reason
+        super().__init__(
+            f"trajectory leaves the workspace at t={self.time:.4f} s, "
+            f"X={np.array2string(self.point, precision=5)} m: {reason}"
+        )
+
+
+class ControllerConfigError(DeltaError, ValueError):
+    """A controller parameter is invalid.
+
+    Attributes:
+        name, value, valid: as for :class:`InvalidParameterError`.
+    """
+
+    def __init__(self, name: str, value: Any, valid: str) -> None:
+        self.name = name
+        self.value = value
+        self.valid = valid
+        super().__init__(f"invalid controller parameter {name}={value!r}: {valid}")
+
+
+class ViewerError(DeltaError, RuntimeError):
+    """The Meshcat viewer could not start or talk to its server."""
+
+
+class OptionalDependencyError(DeltaError, ImportError):
+    """An optional dependency is missing.
+
+    Attributes:
+        package: the missing distribution.
+        hint: the command that installs it.
+    """
+
+    def __init__(self, package: str, feature: str, hint: str | None = None) -> None:
+        self.package = package
+        self.hint = hint or f"pip install {package}"
+        super().__init__(f"{feature} needs the package '{package}': {self.hint}")
+
+
+def _is_arraylike(value: Any) -> bool:
+    return isinstance(value, (list, tuple, np.ndarray))
