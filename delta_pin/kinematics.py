@@ -76,7 +76,9 @@ def _as_batch(value: ArrayLike, name: str) -> tuple[Array, bool]:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise InvalidInputError(name, value, "expected real numbers of shape (3,) or (N, 3)") from exc
+        raise InvalidInputError(
+            name, value, "expected real numbers of shape (3,) or (N, 3)"
+        ) from exc
     if arr.ndim == 1 and arr.shape == (3,):
         single = True
         arr = arr[None, :]
@@ -88,8 +90,11 @@ def _as_batch(value: ArrayLike, name: str) -> tuple[Array, bool]:
     if bad.any():
         k = int(np.argmax(bad))
         raise InvalidInputError(
-            name, arr[k], f"must be finite (NaN or inf at batch index {k})" if not single else
-            "must be finite (NaN or inf)"
+            name,
+            arr[k],
+            f"must be finite (NaN or inf at batch index {k})"
+            if not single
+            else "must be finite (NaN or inf)",
         )
     return arr, single
 
@@ -244,9 +249,7 @@ class SingularityMeasures(NamedTuple):
     parallel: Array
 
 
-def _geometry(
-    qb: Array, xb: Array, p: DeltaParameters
-) -> tuple[Array, Array, Array]:
+def _geometry(qb: Array, xb: Array, p: DeltaParameters) -> tuple[Array, Array, Array]:
     """n_i = P_i - A_i (N, 3, 3), dA_i/dq_i (N, 3, 3), d2A_i/dq_i^2 (N, 3, 3)."""
     u, _ = chain_axes()
     a = elbow_positions(qb, p)
@@ -352,9 +355,7 @@ def jacobian_derivative(
     return _out(np.linalg.solve(jx, rhs), single)
 
 
-def joint_velocity(
-    q: ArrayLike, xdot: ArrayLike, params: DeltaParameters | None = None
-) -> Array:
+def joint_velocity(q: ArrayLike, xdot: ArrayLike, params: DeltaParameters | None = None) -> Array:
     """dq/dt [rad/s] for a platform velocity dX/dt [m/s] at q."""
     xd, _ = _as_batch(xdot, "xdot")
     jinv = inverse_jacobian(q, params)

@@ -79,7 +79,18 @@ class DeltaParameters:
                 raise InvalidParameterError(f.name, value, "must be finite")
         if self.L_c is None:
             object.__setattr__(self, "L_c", 0.5 * self.L)
-        positive = ("L", "l", "Rb", "Rp", "rod_spacing", "m_a", "m_fa", "m_p", "I_arm", "rod_radius")
+        positive = (
+            "L",
+            "l",
+            "Rb",
+            "Rp",
+            "rod_spacing",
+            "m_a",
+            "m_fa",
+            "m_p",
+            "I_arm",
+            "rod_radius",
+        )
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise InvalidParameterError(name, getattr(self, name), "must be > 0")
