@@ -1,0 +1,420 @@
+"""Tracking performance metrics: the paper's RMSE (Eqs. 19-20, Tables IV-V) and
+more (maximum errors, torque RMS, steady-state error at the end of each rest,
+settling time after each move).
+
+Inputs are sampled signals on a common time base:
+
+* ``t``: times [s], shape (N,), strictly increasing;
+* ``e_q``: joint tracking errors e_q = q_d - q [rad], shape (N, 3);
+* ``e_x``: Cartesian tracking errors e_x = X_d - X [m], shape (N, 3);
+* ``tau``: motor torques [N m], shape (N, 3).
+
+SI units inside; the paper-style outputs are in centimetres (Cartesian) and
+degrees (joint), as in Tables IV-V, and say so in their names (``_cm``, ``_deg``).
+Every sample counts equally (the paper's 1/N), so the signals should be
+sampled uniformly. Bad inputs raise :class:`~delta_pin.errors.InvalidInputError`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import InvalidInputError
+from .trajectory import CartesianTrajectory
+
+__all__ = [
+    "rmse_cartesian_cm",
+    "rmse_joint_deg",
+    "improvement_percent",
+    "max_cartesian_error_cm",
+    "max_joint_error_deg",
+    "torque_rms",
+    "steady_state_errors",
+    "settling_times",
+    "RestError",
+    "Settling",
+    "Metrics",
+    "compute_metrics",
+    "DEFAULT_STEADY_WINDOW",
+    "DEFAULT_SETTLING_BAND",
+]
+
+Array = NDArray[np.float64]
+
+#: Averaging window at the end of each rest for the steady-state error [s].
+DEFAULT_STEADY_WINDOW = 0.05
+#: Default settling band on the Cartesian error norm [m] (0.1 mm).
+DEFAULT_SETTLING_BAND = 1e-4
+
+_M_TO_CM = 100.0
+_RAD_TO_DEG = 180.0 / math.pi
+_TIME_TOL = 1e-9  # [s], slack when comparing sample times with segment times
+
+
+# --------------------------------------------------------------------------------------
+# Validation
+
+
+def _signal(value: ArrayLike, name: str, n: int | None = None) -> Array:
+    """A finite (N, 3) array with N >= 1 (and N == n if given)."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(name, value, "expected real numbers of shape (N, 3)") from exc
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise InvalidInputError(name, value, f"expected shape (N, 3), got {arr.shape}")
+    if arr.shape[0] == 0:
+        raise InvalidInputError(name, value, "is empty (need at least one sample)")
+    if n is not None and arr.shape[0] != n:
+        raise InvalidInputError(name, value, f"has {arr.shape[0]} samples, t has {n}")
+    bad = ~np.isfinite(arr).all(axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise InvalidInputError(name, arr[k], f"must be finite (NaN or inf at sample {k})")
+    return arr
+
+
+def _time(value: ArrayLike) -> Array:
+    """A finite, strictly increasing (N,) array of times [s] with N >= 1."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError("t", value, "expected real times [s] of shape (N,)") from exc
+    if arr.ndim != 1:
+        raise InvalidInputError("t", value, f"expected shape (N,), got {arr.shape}")
+    if arr.shape[0] == 0:
+        raise InvalidInputError("t", value, "is empty (need at least one sample)")
+    if not np.isfinite(arr).all():
+        k = int(np.argmax(~np.isfinite(arr)))
+        raise InvalidInputError("t", value, f"must be finite (NaN or inf at sample {k})")
+    if (np.diff(arr) <= 0.0).any():
+        k = int(np.argmax(np.diff(arr) <= 0.0))
+        raise InvalidInputError("t", value, f"must be strictly increasing (sample {k + 1})")
+    return arr
+
+
+def _rms_norm(e: Array) -> float:
+    return float(np.sqrt(np.mean(np.sum(e**2, axis=1))))
+
+
+# --------------------------------------------------------------------------------------
+# Paper metrics
+
+
+def rmse_cartesian_cm(e_x: ArrayLike) -> float:
+    """Cartesian RMSE of Eq. 19 [cm]: sqrt(1/N sum_k (e_x^2 + e_y^2 + e_z^2)).
+
+    ``e_x`` is the Cartesian error [m], (N, 3); the result is converted to cm
+    (Tables IV-V).
+    """
+    return _rms_norm(_signal(e_x, "e_x")) * _M_TO_CM
+
+
+def rmse_joint_deg(e_q: ArrayLike) -> float:
+    """Joint RMSE of Eq. 20 [deg]: sqrt(1/N sum_k (e_q1^2 + e_q2^2 + e_q3^2)).
+
+    Over the robot's three joints (the paper's e_q4 is a typo). ``e_q`` is the
+    joint error [rad], (N, 3); the result is in degrees (Tables IV-V).
+    """
+    return _rms_norm(_signal(e_q, "e_q")) * _RAD_TO_DEG
+
+
+def improvement_percent(baseline: float, value: float) -> float:
+    """Improvement of ``value`` over ``baseline`` [%]: 100 (baseline - value) / baseline.
+
+    As in Tables IV-V (e.g. PD 0.0239 cm, PD BSNN 0.0067 cm -> 71.97 %; the
+    table's 71.81 % comes from unrounded RMSEs). Both must be finite, ``baseline > 0``.
+    """
+    for name, v in (("baseline", baseline), ("value", value)):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
+            raise InvalidInputError(name, v, "must be a real number")
+        if not math.isfinite(float(v)):
+            raise InvalidInputError(name, v, "must be finite")
+    if baseline <= 0.0:
+        raise InvalidInputError("baseline", baseline, "must be > 0")
+    return 100.0 * (float(baseline) - float(value)) / float(baseline)
+
+
+def max_cartesian_error_cm(e_x: ArrayLike) -> float:
+    """Largest Cartesian error norm max_k |e_x(k)| [cm] (``e_x`` in [m], (N, 3))."""
+    return float(np.linalg.norm(_signal(e_x, "e_x"), axis=1).max()) * _M_TO_CM
+
+
+def max_joint_error_deg(e_q: ArrayLike) -> Array:
+    """Largest absolute joint error per joint max_k |e_qi(k)| [deg], shape (3,)
+    (``e_q`` in [rad], (N, 3))."""
+    return np.abs(_signal(e_q, "e_q")).max(axis=0) * _RAD_TO_DEG
+
+
+def torque_rms(tau: ArrayLike) -> Array:
+    """RMS torque per joint sqrt(1/N sum_k tau_i(k)^2) [N m], shape (3,)."""
+    arr = _signal(tau, "tau")
+    return np.sqrt(np.mean(arr**2, axis=0))
+
+
+# --------------------------------------------------------------------------------------
+# Rests and moves
+
+
+@dataclass(frozen=True)
+class RestError:
+    """Steady-state error at the end of one rest.
+
+    Attributes:
+        index: the rest's segment index in the cycle.
+        name: the rest's name (or ``None``).
+        t_start, t_end: the rest [s].
+        duration: t_end - t_start [s].
+        payload: whether the payload is carried during the rest.
+        window: the averaging window actually used [s] (``min(window, duration)``).
+        n_samples: samples in the window (0 when the data does not cover it).
+        joint_error_deg: mean over the window of |e_q(k)| (Euclidean norm over the
+            three joints) [deg]; NaN without samples.
+        cartesian_error_cm: mean over the window of |e_x(k)| [cm]; NaN without samples.
+    """
+
+    index: int
+    name: str | None
+    t_start: float
+    t_end: float
+    duration: float
+    payload: bool
+    window: float
+    n_samples: int
+    joint_error_deg: float
+    cartesian_error_cm: float
+
+
+@dataclass(frozen=True)
+class Settling:
+    """Settling after one move.
+
+    Attributes:
+        index: the move's segment index in the cycle.
+        name: the move's name (or ``None``).
+        t_end: end of the move [s].
+        window_end: end of the observation window [s]: the start of the next move,
+            or the last sample for the last move.
+        distance: the move's length [m].
+        band: the band on |e_x| [m].
+        settling_time: time after ``t_end`` [s] from which |e_x| <= band up to
+            ``window_end``; 0 if already inside at ``t_end``; NaN if it is still
+            outside at the end of the window (never settles) or the window holds
+            no sample (e.g. a move followed directly by another move).
+    """
+
+    index: int
+    name: str | None
+    t_end: float
+    window_end: float
+    distance: float
+    band: float
+    settling_time: float
+
+
+def steady_state_errors(
+    t: ArrayLike,
+    e_q: ArrayLike,
+    e_x: ArrayLike,
+    cycle: CartesianTrajectory,
+    window: float = DEFAULT_STEADY_WINDOW,
+) -> list[RestError]:
+    """Steady-state error at the end of each rest of ``cycle``.
+
+    For each rest [t_start, t_end], the norms |e_q(k)| [rad -> deg] and |e_x(k)|
+    [m -> cm] are averaged over the samples with t_end - w <= t_k <= t_end,
+    w = min(window, rest duration) [s] (default 50 ms). A rest the data does not
+    reach gives NaN.
+    """
+    tt = _time(t)
+    eq = _signal(e_q, "e_q", tt.shape[0])
+    ex = _signal(e_x, "e_x", tt.shape[0])
+    if not (math.isfinite(window) and window > 0.0):
+        raise InvalidInputError("window", window, "must be a finite duration > 0 [s]")
+    nq = np.linalg.norm(eq, axis=1)
+    nx = np.linalg.norm(ex, axis=1)
+    out: list[RestError] = []
+    for seg in cycle.rests:
+        w = min(window, seg.duration)
+        sel = (tt >= seg.t_end - w - _TIME_TOL) & (tt <= seg.t_end + _TIME_TOL)
+        n = int(sel.sum())
+        out.append(
+            RestError(
+                index=seg.index,
+                name=seg.name,
+                t_start=seg.t_start,
+                t_end=seg.t_end,
+                duration=seg.duration,
+                payload=seg.payload,
+                window=w,
+                n_samples=n,
+                joint_error_deg=float(nq[sel].mean()) * _RAD_TO_DEG if n else math.nan,
+                cartesian_error_cm=float(nx[sel].mean()) * _M_TO_CM if n else math.nan,
+            )
+        )
+    return out
+
+
+def settling_times(
+    t: ArrayLike,
+    e_x: ArrayLike,
+    cycle: CartesianTrajectory,
+    band: float = DEFAULT_SETTLING_BAND,
+    rel_band: float = 0.0,
+) -> list[Settling]:
+    """Settling time after each move of ``cycle``.
+
+    The band on the Cartesian error norm is max(``band`` [m], ``rel_band`` x the
+    move's length) (default: a fixed 0.1 mm; ``band=0, rel_band=0.02`` gives the
+    classical 2 % criterion). The observation window runs from the move's end to
+    the start of the next move (covering the rests in between), or to the last
+    sample for the last move. The settling time [s] is the time after the move's
+    end from which |e_x| stays within the band until the end of the window; NaN
+    if the error is outside the band at the window's last sample, or the window
+    holds no sample.
+    """
+    tt = _time(t)
+    ex = _signal(e_x, "e_x", tt.shape[0])
+    for name, v in (("band", band), ("rel_band", rel_band)):
+        if not (math.isfinite(v) and v >= 0.0):
+            raise InvalidInputError(name, v, "must be finite and >= 0")
+    nx = np.linalg.norm(ex, axis=1)
+    timeline = cycle.timeline
+    out: list[Settling] = []
+    for seg in cycle.moves:
+        nxt = next((s for s in timeline[seg.index + 1 :] if s.kind == "move"), None)
+        end = nxt.t_start if nxt is not None else float(tt[-1])
+        b = max(band, rel_band * seg.distance)
+        sel = np.flatnonzero((tt >= seg.t_end - _TIME_TOL) & (tt <= end + _TIME_TOL))
+        ts = math.nan
+        if sel.size and end > seg.t_end:
+            outside = nx[sel] > b
+            if not outside.any():
+                ts = 0.0
+            elif not outside[-1]:
+                last = int(np.flatnonzero(outside)[-1])
+                ts = max(float(tt[sel[last + 1]]) - seg.t_end, 0.0)
+        out.append(
+            Settling(
+                index=seg.index,
+                name=seg.name,
+                t_end=seg.t_end,
+                window_end=end,
+                distance=seg.distance,
+                band=b,
+                settling_time=ts,
+            )
+        )
+    return out
+
+
+# --------------------------------------------------------------------------------------
+# Bundle
+
+
+def _json_float(v: float) -> float | None:
+    return None if not math.isfinite(v) else float(v)
+
+
+def _json(value: Any) -> Any:
+    if isinstance(value, float):
+        return _json_float(value)
+    if isinstance(value, dict):
+        return {k: _json(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json(v) for v in value]
+    return value
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Tracking metrics of one run (see :func:`compute_metrics`).
+
+    Attributes:
+        rmse_cartesian_cm: Eq. 19 [cm].
+        rmse_joint_deg: Eq. 20 over the three joints [deg].
+        max_cartesian_error_cm: max_k |e_x(k)| [cm].
+        max_joint_error_deg: max_k |e_qi(k)| per joint [deg], 3 values.
+        torque_rms: RMS torque per joint [N m], 3 values (``None`` without torques).
+        torque_max: max_k |tau_i(k)| per joint [N m], 3 values (``None`` without torques).
+        steady_state: one :class:`RestError` per rest.
+        settling: one :class:`Settling` per move.
+        duration: t[-1] - t[0] [s].
+        n_samples: N.
+    """
+
+    rmse_cartesian_cm: float
+    rmse_joint_deg: float
+    max_cartesian_error_cm: float
+    max_joint_error_deg: tuple[float, float, float]
+    torque_rms: tuple[float, float, float] | None
+    torque_max: tuple[float, float, float] | None
+    steady_state: tuple[RestError, ...]
+    settling: tuple[Settling, ...]
+    duration: float
+    n_samples: int
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready dictionary (lists instead of tuples, NaN as ``None``)."""
+        return _json(asdict(self))
+
+    def improvement_over(self, baseline: Metrics) -> dict[str, float]:
+        """Improvement [%] of these RMSEs over a baseline run's (Tables IV-V):
+        ``{"cartesian": ..., "joint": ...}``."""
+        return {
+            "cartesian": improvement_percent(baseline.rmse_cartesian_cm, self.rmse_cartesian_cm),
+            "joint": improvement_percent(baseline.rmse_joint_deg, self.rmse_joint_deg),
+        }
+
+
+def _triple(a: Array) -> tuple[float, float, float]:
+    return (float(a[0]), float(a[1]), float(a[2]))
+
+
+def compute_metrics(
+    t: ArrayLike,
+    e_q: ArrayLike,
+    e_x: ArrayLike,
+    tau: ArrayLike | None,
+    cycle: CartesianTrajectory,
+    *,
+    window: float = DEFAULT_STEADY_WINDOW,
+    band: float = DEFAULT_SETTLING_BAND,
+    rel_band: float = 0.0,
+) -> Metrics:
+    """All metrics of a run.
+
+    Args:
+        t: times [s], (N,), strictly increasing.
+        e_q: joint errors q_d - q [rad], (N, 3).
+        e_x: Cartesian errors X_d - X [m], (N, 3).
+        tau: motor torques [N m], (N, 3), or ``None``.
+        cycle: the trajectory that was tracked (its rests and moves).
+        window: steady-state averaging window [s] (:func:`steady_state_errors`).
+        band, rel_band: settling band (:func:`settling_times`).
+
+    Raises:
+        InvalidInputError: mismatched shapes, empty arrays, NaN or inf.
+    """
+    tt = _time(t)
+    n = tt.shape[0]
+    eq = _signal(e_q, "e_q", n)
+    ex = _signal(e_x, "e_x", n)
+    tq = None if tau is None else _signal(tau, "tau", n)
+    return Metrics(
+        rmse_cartesian_cm=rmse_cartesian_cm(ex),
+        rmse_joint_deg=rmse_joint_deg(eq),
+        max_cartesian_error_cm=max_cartesian_error_cm(ex),
+        max_joint_error_deg=_triple(max_joint_error_deg(eq)),
+        torque_rms=None if tq is None else _triple(torque_rms(tq)),
+        torque_max=None if tq is None else _triple(np.abs(tq).max(axis=0)),
+        steady_state=tuple(steady_state_errors(tt, eq, ex, cycle, window)),
+        settling=tuple(settling_times(tt, ex, cycle, band, rel_band)),
+        duration=float(tt[-1] - tt[0]),
+        n_samples=n,
+    )
