@@ -17,6 +17,7 @@ returns the matching shape. ``params=None`` means the paper's robot.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -47,6 +48,7 @@ __all__ = [
     "sample_workspace",
     "singularity_measures",
     "SingularityMeasures",
+    "terms_one",
 ]
 
 #: Azimuth of chains 1, 2, 3 [rad].
@@ -412,3 +414,92 @@ def sample_workspace(
         out.append(cand)
         count += len(cand)
     return np.concatenate(out)[:n] if n else np.zeros((0, 3))
+
+
+_UX = tuple(float(c) for c in np.cos(AZIMUTHS))
+_UY = tuple(float(c) for c in np.sin(AZIMUTHS))
+
+
+def _solve3(m: list[list[float]], b: list[float]) -> list[float]:
+    """x with m x = b for a 3x3 system (Cramer's rule on Python floats)."""
+    (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = m
+    c11 = a22 * a33 - a23 * a32
+    c12 = a23 * a31 - a21 * a33
+    c13 = a21 * a32 - a22 * a31
+    det = a11 * c11 + a12 * c12 + a13 * c13
+    b1, b2, b3 = b
+    x1 = (b1 * c11 + b2 * (a13 * a32 - a12 * a33) + b3 * (a12 * a23 - a13 * a22)) / det
+    x2 = (b1 * c12 + b2 * (a11 * a33 - a13 * a31) + b3 * (a13 * a21 - a11 * a23)) / det
+    x3 = (b1 * c13 + b2 * (a12 * a31 - a11 * a32) + b3 * (a11 * a22 - a12 * a21)) / det
+    return [x1, x2, x3]
+
+
+def terms_one(
+    q: Array, dq: Array, params: DeltaParameters
+) -> tuple[list[list[float]], list[float], list[float]]:
+    """X, J and dJ/dt dq for ONE state on Python floats: the lean path of dynamics loops.
+
+    Same mathematics as :func:`forward_kinematics`, :func:`jacobian` and
+    :func:`jacobian_derivative` (tested equal), without validation or numpy
+    overhead (a 3x3 problem costs more in numpy calls than in arithmetic).
+    Returns (J as nested lists, row-major; dJ/dt dq; X). ``q`` and ``dq`` must be
+    finite, of length 3. Raises :class:`SingularityError` or :class:`AssemblyError`.
+    """
+    p = params
+    big_l, rb, rp, ll = p.L, p.Rb, p.Rp, p.l
+    q1, q2, q3 = float(q[0]), float(q[1]), float(q[2])
+    s = (math.sin(q1), math.sin(q2), math.sin(q3))
+    c = (math.cos(q1), math.cos(q2), math.cos(q3))
+    ax = [(rb + big_l * c[k]) * _UX[k] for k in range(3)]
+    ay = [(rb + big_l * c[k]) * _UY[k] for k in range(3)]
+    az = [-big_l * s[k] for k in range(3)]
+    # sphere centres A_i - Rp u_i
+    cx = [ax[k] - rp * _UX[k] for k in range(3)]
+    cy = [ay[k] - rp * _UY[k] for k in range(3)]
+    cz = az
+    d12 = (cx[1] - cx[0], cy[1] - cy[0], cz[1] - cz[0])
+    d = math.sqrt(d12[0] ** 2 + d12[1] ** 2 + d12[2] ** 2)
+    ex = (d12[0] / d, d12[1] / d, d12[2] / d)
+    d13 = (cx[2] - cx[0], cy[2] - cy[0], cz[2] - cz[0])
+    i = ex[0] * d13[0] + ex[1] * d13[1] + ex[2] * d13[2]
+    ey = (d13[0] - i * ex[0], d13[1] - i * ex[1], d13[2] - i * ex[2])
+    j = math.sqrt(ey[0] ** 2 + ey[1] ** 2 + ey[2] ** 2)
+    ey = (ey[0] / j, ey[1] / j, ey[2] / j)
+    ez = (
+        ex[1] * ey[2] - ex[2] * ey[1],
+        ex[2] * ey[0] - ex[0] * ey[2],
+        ex[0] * ey[1] - ex[1] * ey[0],
+    )
+    xs = 0.5 * d
+    ys = (i * i + j * j - 2.0 * i * xs) / (2.0 * j)
+    h2 = ll * ll - xs * xs - ys * ys
+    if h2 < 0.0:
+        raise AssemblyError(q, f"the forearms cannot meet (gap {math.sqrt(-h2):.3e} m)")
+    h = math.sqrt(h2) * (-1.0 if ez[2] >= 0.0 else 1.0)
+    c1 = (cx[0], cy[0], cz[0])
+    x = [c1[k] + xs * ex[k] + ys * ey[k] + h * ez[k] for k in range(3)]
+    # n_i = P_i - A_i; dA_i/dq_i; d2A_i/dq_i^2
+    n = [[x[0] + rp * _UX[k] - ax[k], x[1] + rp * _UY[k] - ay[k], x[2] - az[k]] for k in range(3)]
+    da = [[-big_l * s[k] * _UX[k], -big_l * s[k] * _UY[k], -big_l * c[k]] for k in range(3)]
+    dda = [[-big_l * c[k] * _UX[k], -big_l * c[k] * _UY[k], big_l * s[k]] for k in range(3)]
+    jq = [n[k][0] * da[k][0] + n[k][1] * da[k][1] + n[k][2] * da[k][2] for k in range(3)]
+    if min(abs(v) for v in jq) < SINGULAR_TOL * ll * big_l:
+        raise SingularityError(q, "serial", min(abs(v) for v in jq) / (ll * big_l))
+    # J = Jx^-1 diag(jq): column k solves n X = jq_k e_k
+    cols = [
+        _solve3(n, [jq[0] if k == 0 else 0.0, jq[1] if k == 1 else 0.0, jq[2] if k == 2 else 0.0])
+        for k in range(3)
+    ]
+    jac = [[cols[0][r], cols[1][r], cols[2][r]] for r in range(3)]
+    dqs = (float(dq[0]), float(dq[1]), float(dq[2]))
+    xdot = [jac[r][0] * dqs[0] + jac[r][1] * dqs[1] + jac[r][2] * dqs[2] for r in range(3)]
+    rhs = []
+    for k in range(3):
+        dn = [xdot[r] - da[k][r] * dqs[k] for r in range(3)]
+        djq = (dn[0] * da[k][0] + dn[1] * da[k][1] + dn[2] * da[k][2]) + (
+            n[k][0] * dda[k][0] + n[k][1] * dda[k][1] + n[k][2] * dda[k][2]
+        ) * dqs[k]
+        # row k of (dJq dq - dJx J dq) = djq_k dq_k - dn_k . Xdot
+        rhs.append(djq * dqs[k] - (dn[0] * xdot[0] + dn[1] * xdot[1] + dn[2] * xdot[2]))
+    djdq = _solve3(n, rhs)
+    return jac, djdq, x

@@ -1,0 +1,186 @@
+"""The paper's simplified Delta dynamics (Escorcia-Hernandez et al. 2019, Eqs. 1-12).
+
+Assumptions of the paper (Section II, after Bennehar et al. and Pierrot et al.):
+no friction; each forearm's inertia neglected and its mass m_fa split in two, one
+half at the elbow (on the arm), one half on the platform, so the platform weighs
+m_t = m_p + 3 m_fa / 2 and translates only.
+
+With J the Jacobian dX/dt = J dq/dt (the paper's "J_inv"), the joint-space model is
+
+    M(q) ddq + C(q, dq) dq + G(q) = tau                                (Eq. 12)
+    M = I_aa 1 + J^T M_p J                                             (Eqs. 5, 6, 11)
+    C = J^T M_p dJ/dt           (the paper's text drops the dJ/dt, a typo; Eq. 11 has it)
+    G = m_t g J^T z_hat - m_ra g cos(q)                                (Eqs. 3, 7)
+
+Sign of G: with z up (DEVELOPERS.md) gravity is -g z_hat; the torque that holds the
+platform is -J^T (-m_t g z_hat). The paper writes T_Gp = -J^T M_p G with G = [0 0 g]^T
+and its own axis convention; the expression above is the same physics in ours
+(checked against the full plant's statics, tests/test_dynamics.py). The arm term
+T_AG = -m_ra g cos q (Eq. 7) already has our sign: arms swinging down (q > 0)
+lower their centres of mass.
+
+A payload [kg] carried at the platform centre adds to m_t (scenario 2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from . import kinematics as kin
+from .errors import InvalidInputError, InvalidParameterError
+from .parameters import DeltaParameters
+
+__all__ = ["PaperModel"]
+
+Array = NDArray[np.float64]
+_Z = np.array([0.0, 0.0, 1.0])
+
+
+class PaperModel:
+    """The simplified model of Eqs. 1-12, closed form over :mod:`delta_pin.kinematics`.
+
+    Every method takes one state (arrays of shape (3,)) or a batch ((N, 3)) and an
+    optional ``payload`` mass [kg] at the platform centre.
+    """
+
+    def __init__(self, params: DeltaParameters | None = None) -> None:
+        self.params = DeltaParameters.paper() if params is None else params
+
+    def __repr__(self) -> str:
+        return f"PaperModel(params={self.params!r})"
+
+    # ----------------------------------------------------------- helpers
+
+    def _mass(self, payload: float) -> float:
+        if not np.isfinite(payload) or payload < 0.0:
+            raise InvalidParameterError("payload", payload, "must be a finite mass >= 0 [kg]")
+        return self.params.m_t + float(payload)
+
+    @staticmethod
+    def _batch(value: ArrayLike, name: str) -> tuple[Array, bool]:
+        arr = np.asarray(value, dtype=float)
+        if arr.shape == (3,):
+            return arr[None], True
+        if arr.ndim == 2 and arr.shape[1] == 3:
+            return arr, False
+        raise InvalidInputError(name, value, f"expected shape (3,) or (N, 3), got {arr.shape}")
+
+    @staticmethod
+    def _finite(arr: Array, name: str) -> None:
+        if not np.isfinite(arr).all():
+            raise InvalidInputError(name, arr, "must be finite (no NaN or inf)")
+
+    def _same_rows(self, *named: tuple[ArrayLike, str]) -> tuple[list[Array], bool]:
+        out, singles = [], []
+        for value, name in named:
+            arr, single = self._batch(value, name)
+            self._finite(arr, name)
+            out.append(arr)
+            singles.append(single)
+        n = out[0].shape[0]
+        for arr, (value, name) in zip(out, named, strict=True):
+            if arr.shape[0] != n:
+                raise InvalidInputError(name, value, f"expected {n} rows like {named[0][1]}")
+        return out, all(singles)
+
+    # ----------------------------------------------------------- Eq. 12 terms
+
+    def mass_matrix(self, q: ArrayLike, payload: float = 0.0) -> Array:
+        """M(q) = I_aa 1 + J^T M_p J [kg m^2] (Eqs. 5, 6, 12)."""
+        (qb,), single = self._same_rows((q, "q"))
+        m_t = self._mass(payload)
+        jac = kin.jacobian(qb, self.params)
+        mm = self.params.I_aa * np.eye(3)[None] + m_t * np.einsum("nki,nkj->nij", jac, jac)
+        return mm[0] if single else mm
+
+    def coriolis_matrix(self, q: ArrayLike, dq: ArrayLike, payload: float = 0.0) -> Array:
+        """C(q, dq) = J^T M_p dJ/dt [kg m^2/s] (Eq. 12 with the dJ/dt the text drops)."""
+        (qb, dqb), single = self._same_rows((q, "q"), (dq, "dq"))
+        m_t = self._mass(payload)
+        jac = kin.jacobian(qb, self.params)
+        djac = kin.jacobian_derivative(qb, dqb, self.params)
+        cc = m_t * np.einsum("nki,nkj->nij", jac, djac)
+        return cc[0] if single else cc
+
+    def gravity(self, q: ArrayLike, payload: float = 0.0) -> Array:
+        """G(q) = m_t g J^T z - m_ra g cos q [N m] (Eqs. 3, 7-9): the holding torque."""
+        (qb,), single = self._same_rows((q, "q"))
+        p = self.params
+        m_t = self._mass(payload)
+        jac = kin.jacobian(qb, p)
+        gg = m_t * p.g * jac[:, 2, :] - p.m_ra * p.g * np.cos(qb)
+        return gg[0] if single else gg
+
+    def inverse_dynamics(
+        self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike, payload: float = 0.0
+    ) -> Array:
+        """tau = M ddq + C dq + G [N m] (Eq. 12)."""
+        (qb, dqb, ddqb), single = self._same_rows((q, "q"), (dq, "dq"), (ddq, "ddq"))
+        mm = self.mass_matrix(qb, payload)
+        cc = self.coriolis_matrix(qb, dqb, payload)
+        gg = self.gravity(qb, payload)
+        tau = np.einsum("nij,nj->ni", mm, ddqb) + np.einsum("nij,nj->ni", cc, dqb) + gg
+        return tau[0] if single else tau
+
+    def forward_dynamics(
+        self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike, payload: float = 0.0
+    ) -> Array:
+        """ddq = M^-1 (tau - C dq - G) [rad/s^2] (Eq. 12 solved for ddq).
+
+        A single state takes a lean path (one FK, no batch machinery): this is the
+        simplified plant's hot loop.
+        """
+        (qb, dqb, taub), single = self._same_rows((q, "q"), (dq, "dq"), (tau, "tau"))
+        m_t = self._mass(payload)
+        if single:
+            return self._forward_one(qb[0], dqb[0], taub[0], m_t)
+        mm = self.mass_matrix(qb, payload)
+        cc = self.coriolis_matrix(qb, dqb, payload)
+        gg = self.gravity(qb, payload)
+        rhs = taub - np.einsum("nij,nj->ni", cc, dqb) - gg
+        return np.linalg.solve(mm, rhs[:, :, None])[:, :, 0]
+
+    def _forward_one(self, q: Array, dq: Array, tau: Array, m_t: float) -> Array:
+        """Forward dynamics of one state on Python floats (:func:`kinematics.terms_one`)."""
+        p = self.params
+        jac, djdq, _ = kin.terms_one(q, dq, p)
+        g = p.g
+        mm = [
+            [
+                (p.I_aa if r == c else 0.0)
+                + m_t * (jac[0][r] * jac[0][c] + jac[1][r] * jac[1][c] + jac[2][r] * jac[2][c])
+                for c in range(3)
+            ]
+            for r in range(3)
+        ]
+        rhs = [
+            float(tau[r])
+            - m_t * (jac[0][r] * djdq[0] + jac[1][r] * djdq[1] + jac[2][r] * djdq[2])
+            - m_t * g * jac[2][r]
+            + p.m_ra * g * math.cos(float(q[r]))
+            for r in range(3)
+        ]
+        return np.array(kin._solve3(mm, rhs))
+
+    def kinetic_energy(self, q: ArrayLike, dq: ArrayLike, payload: float = 0.0) -> Array:
+        """0.5 dq^T M dq [J]."""
+        (qb, dqb), single = self._same_rows((q, "q"), (dq, "dq"))
+        mm = self.mass_matrix(qb, payload)
+        e = 0.5 * np.einsum("ni,nij,nj->n", dqb, mm, dqb)
+        return e[0] if single else e
+
+    def potential_energy(self, q: ArrayLike, payload: float = 0.0) -> Array:
+        """Gravity potential [J] (zero at z = 0 and horizontal arms): m_t g X_z - m_ra g sin q.
+
+        Its gradient is :meth:`gravity`.
+        """
+        (qb,), single = self._same_rows((q, "q"))
+        p = self.params
+        m_t = self._mass(payload)
+        x = kin.forward_kinematics(qb, p)
+        x = x[None] if x.ndim == 1 else x
+        e = m_t * p.g * x[:, 2] - p.m_ra * p.g * np.sin(qb).sum(axis=1)
+        return e[0] if single else e
