@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal, Protocol
+from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -26,6 +26,7 @@ from .errors import (
     InvalidParameterError,
     SimulationDivergedError,
 )
+from .integrator import INTEGRATORS, ConstrainedIntegrator, Integrator, default_baumgarte
 from .model import DeltaModel, MassModel
 from .paper_model import PaperModel
 from .parameters import DeltaParameters
@@ -41,8 +42,6 @@ __all__ = [
 ]
 
 Array = NDArray[np.float64]
-Integrator = Literal["semi-implicit", "rk4"]
-INTEGRATORS: tuple[str, ...] = ("semi-implicit", "rk4")
 
 
 def _vec3(value: ArrayLike, name: str) -> Array:
@@ -263,8 +262,6 @@ class FullPlant:
         divergence_residual: float = 1e-4,
     ) -> None:
         self.dt = _check_dt(dt)
-        if integrator not in INTEGRATORS:
-            raise InvalidParameterError("integrator", integrator, f"one of {INTEGRATORS}")
         self.integrator = integrator
         if model is None:
             model = DeltaModel.load(params, mass_model)
@@ -272,31 +269,19 @@ class FullPlant:
         self.params = model.params
         self.mass_model = model.mass_model
         self.model = model.model.copy()
-        self.data = self.model.createData()
-        self._check_euclidean()
-        if baumgarte is None:
-            baumgarte = self.default_baumgarte(self.dt)
-        kp, kd = (float(b) for b in baumgarte)
-        if not (kp >= 0.0 and kd >= 0.0 and math.isfinite(kp) and math.isfinite(kd)):
-            raise InvalidParameterError("baumgarte", baumgarte, "two finite gains >= 0")
-        self.baumgarte = (kp, kd)
-        self.constraint_models = pin.StdVec_RigidConstraintModel()
-        for cm in model.constraint_models:
-            c = pin.RigidConstraintModel(cm)
-            c.setBaumgarteCorrectorParameters(pin.BaumgarteCorrectorParameters(kp, kd))
-            self.constraint_models.append(c)
-        self.constraint_datas = pin.StdVec_RigidConstraintData()
-        for c in self.constraint_models:
-            self.constraint_datas.append(c.createData())
-        acc, mu, iters = proximal
-        if not (acc > 0 and mu >= 0 and int(iters) >= 1):
-            raise InvalidParameterError(
-                "proximal", proximal, "accuracy > 0, mu >= 0, max_iter >= 1"
-            )
-        self.proximal = pin.ProximalSettings(float(acc), float(mu), int(iters))
-        pin.initConstraintDynamics(
-            self.model, self.data, self.constraint_models, self.constraint_datas
+        self.integ = ConstrainedIntegrator(
+            self.model,
+            model.constraint_models,
+            dt=self.dt,
+            integrator=integrator,
+            baumgarte=baumgarte,
+            proximal=proximal,
         )
+        self.data = self.integ.data
+        self.baumgarte = self.integ.baumgarte
+        self.proximal = self.integ.proximal
+        self.constraint_models = self.integ.constraint_models
+        self.constraint_datas = self.integ.constraint_datas
         if not (isinstance(projection_every, int) and projection_every >= 0):
             raise InvalidParameterError("projection_every", projection_every, "an integer >= 0")
         self.projection_every = projection_every
@@ -305,6 +290,9 @@ class FullPlant:
         self.check_every = check_every
         self.divergence_residual = float(divergence_residual)
         self.friction = friction if friction is not None and friction.active else None
+        if self.friction is not None:
+            self._viscous = _vec3(self.friction.viscous, "friction.viscous")
+            self._coulomb = _vec3(self.friction.coulomb, "friction.coulomb")
         if torque_limit is not None and not torque_limit > 0.0:
             raise InvalidParameterError("torque_limit", torque_limit, "must be > 0 [N m] or None")
         self.torque_limit = torque_limit
@@ -321,19 +309,7 @@ class FullPlant:
         self.v = np.zeros(self.model.nv)
         self.last_tau = np.zeros(3)
 
-    @staticmethod
-    def default_baumgarte(dt: float) -> tuple[float, float]:
-        """Baumgarte gains for step dt: a critically damped closure error (Kd = 2 sqrt(Kp))
-        whose time constant is 20 steps (Kd dt = 0.1): fast enough to cancel drift,
-        far from the explicit stability limit Kd dt < 2."""
-        kd = 0.1 / dt
-        return (0.25 * kd * kd, kd)
-
-    def _check_euclidean(self) -> None:
-        """All joints here are one-dof revolute or prismatic, so q integrates as q + v dt."""
-        for j in self.model.joints[1:]:
-            if j.nq != 1 or j.nv != 1:
-                raise InvalidParameterError("model", j.shortname(), "one-dof joints only")
+    default_baumgarte = staticmethod(default_baumgarte)
 
     # ------------------------------------------------------------------ state
 
@@ -409,34 +385,26 @@ class FullPlant:
 
     # --------------------------------------------------------------- dynamics
 
-    def _full_torque(self, tau: Array, v: Array) -> Array:
-        full = self._tau
-        full[:] = 0.0
-        full[self._motor_v] = tau
+    def _friction(self, v: Array) -> Array:
+        """Friction torques on every joint [N m, N] at velocity v."""
         fr = self.friction
-        if fr is not None:
-            dq = v[self._motor_v]
-            full[self._motor_v] -= _vec3(fr.viscous, "viscous") * dq + _vec3(
-                fr.coulomb, "coulomb"
-            ) * np.tanh(dq / fr.smoothing)
-            if fr.passive_viscous > 0.0:
-                mask = np.ones(self.model.nv, dtype=bool)
-                mask[self._motor_v] = False
-                full[mask] -= fr.passive_viscous * v[mask]
-        return full
+        assert fr is not None
+        out = np.zeros(self.model.nv)
+        if fr.passive_viscous > 0.0:
+            out -= fr.passive_viscous * v
+            out[self._motor_v] = 0.0
+        dq = v[self._motor_v]
+        out[self._motor_v] -= self._viscous * dq + self._coulomb * np.tanh(dq / fr.smoothing)
+        return out
 
     def acceleration(self, q: Array, v: Array, tau: Array) -> Array:
-        """Joint accelerations (21,) [rad/s^2, m/s^2] of the constrained dynamics."""
-        return pin.constraintDynamics(
-            self.model,
-            self.data,
-            q,
-            v,
-            self._full_torque(tau, v),
-            self.constraint_models,
-            self.constraint_datas,
-            self.proximal,
-        )
+        """Joint accelerations (21,) [rad/s^2, m/s^2] of the constrained dynamics under
+        motor torques tau (3,) [N m] (friction included)."""
+        full = np.zeros(self.model.nv)
+        full[self._motor_v] = tau
+        if self.friction is not None:
+            full += self._friction(v)
+        return self.integ.acceleration(q, v, full).copy()
 
     def step(self, tau: ArrayLike) -> None:
         """Advance by dt with the motor torques tau [N m] held (zero-order hold)."""
@@ -444,25 +412,15 @@ class FullPlant:
         if self.torque_limit is not None:
             t = np.clip(t, -self.torque_limit, self.torque_limit)
         self.last_tau = t
-        dt = self.dt
-        q, v = self.q, self.v
-        if self.integrator == "semi-implicit":
-            a = self.acceleration(q, v, t)
-            v += dt * a
-            q += dt * v
+        full = self._tau
+        full[self._motor_v] = t
+        if self.friction is None:
+            self.q, self.v = self.integ.step(self.q, self.v, full)
         else:
-            h = 0.5 * dt
-            k1 = self.acceleration(q, v, t).copy()
-            v2 = v + h * k1
-            k2 = self.acceleration(q + h * v, v2, t).copy()
-            v3 = v + h * k2
-            k3 = self.acceleration(q + h * v2, v3, t).copy()
-            v4 = v + dt * k3
-            k4 = self.acceleration(q + dt * v3, v4, t)
-            q += (dt / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4)
-            v += (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            fric = self._friction
+            self.q, self.v = self.integ.step(self.q, self.v, full, lambda q, v: full + fric(v))
         self.steps += 1
-        self.time += dt
+        self.time += self.dt
         n = self.steps
         if self.projection_every and n % self.projection_every == 0:
             self.project()

@@ -1,0 +1,191 @@
+"""Closed-form kinematics: round trips, Jacobians against finite differences, errors."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from delta_pin import kinematics as kin
+from delta_pin.errors import (
+    AssemblyError,
+    InvalidInputError,
+    InvalidParameterError,
+    SingularityError,
+    UnreachablePoseError,
+)
+from delta_pin.parameters import DeltaParameters
+
+P = DeltaParameters.paper()
+
+
+@pytest.fixture(scope="module")
+def points() -> np.ndarray:
+    return kin.sample_workspace(1000, seed=20261214)
+
+
+def test_home_pose_is_q_zero() -> None:
+    q = kin.inverse_kinematics([0.0, 0.0, P.home_height])
+    assert np.abs(q).max() < 1e-12
+    np.testing.assert_allclose(
+        kin.forward_kinematics(np.zeros(3)), [0, 0, P.home_height], atol=1e-14
+    )
+
+
+def test_closure_equations_hold(points: np.ndarray) -> None:
+    q = kin.inverse_kinematics(points)
+    dist = np.linalg.norm(kin.elbow_positions(q) - kin.ball_positions(points), axis=2)
+    assert np.abs(dist - P.l).max() < 1e-12
+
+
+def test_fk_ik_round_trip(points: np.ndarray) -> None:
+    q = kin.inverse_kinematics(points)
+    assert np.abs(kin.forward_kinematics(q) - points).max() <= 1e-10
+    # and the other way round
+    assert np.abs(kin.inverse_kinematics(kin.forward_kinematics(q)) - q).max() <= 1e-10
+
+
+def test_scalar_and_batch_agree(points: np.ndarray) -> None:
+    q = kin.inverse_kinematics(points[:20])
+    for k in range(20):
+        np.testing.assert_allclose(kin.inverse_kinematics(points[k]), q[k], rtol=0, atol=1e-14)
+
+
+def test_jacobian_matches_central_differences(points: np.ndarray) -> None:
+    q = kin.inverse_kinematics(points)
+    jac = kin.jacobian(q)
+    h = 1e-6
+    fd = np.stack(
+        [
+            (kin.forward_kinematics(q + h * e) - kin.forward_kinematics(q - h * e)) / (2 * h)
+            for e in np.eye(3)
+        ],
+        axis=-1,
+    )
+    rel = np.abs(jac - fd).max(axis=(1, 2)) / np.abs(jac).max(axis=(1, 2))
+    assert rel.max() <= 1e-6
+    # inverse Jacobian is the inverse
+    inv = kin.inverse_jacobian(q)
+    assert np.abs(inv @ jac - np.eye(3)).max() < 1e-9
+
+
+def test_jacobian_derivative_matches_differences(points: np.ndarray) -> None:
+    rng = np.random.default_rng(3)
+    q = kin.inverse_kinematics(points[:300])
+    dq = rng.normal(size=q.shape)
+    h = 1e-6
+    fd = (kin.jacobian(q + h * dq) - kin.jacobian(q - h * dq)) / (2 * h)
+    djac = kin.jacobian_derivative(q, dq)
+    rel = np.abs(djac - fd).max(axis=(1, 2)) / np.abs(djac).max(axis=(1, 2))
+    assert rel.max() <= 1e-6
+
+
+def test_lean_single_state_terms_equal_the_batch_functions(points: np.ndarray) -> None:
+    rng = np.random.default_rng(5)
+    for x in points[:100]:
+        q = kin.inverse_kinematics(x)
+        dq = rng.normal(size=3)
+        jac, djdq, xx = kin.terms_one(q, dq, P)
+        np.testing.assert_allclose(xx, x, atol=1e-12)
+        np.testing.assert_allclose(jac, kin.jacobian(q), atol=1e-12)
+        np.testing.assert_allclose(djdq, kin.jacobian_derivative(q, dq) @ dq, atol=1e-10)
+
+
+def test_joint_acceleration_inverts_eq_11(points: np.ndarray) -> None:
+    rng = np.random.default_rng(9)
+    q = kin.inverse_kinematics(points[:50])
+    dq, ddq = rng.normal(size=q.shape), rng.normal(size=q.shape)
+    xdd = np.einsum("nij,nj->ni", kin.jacobian(q), ddq) + np.einsum(
+        "nij,nj->ni", kin.jacobian_derivative(q, dq), dq
+    )
+    np.testing.assert_allclose(kin.joint_acceleration(q, dq, xdd), ddq, atol=1e-9)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    r=st.floats(0.0, 0.35),
+    phi=st.floats(-np.pi, np.pi),
+    z=st.floats(-0.85, -0.35),
+)
+def test_round_trip_property(r: float, phi: float, z: float) -> None:
+    """Inside the workspace FK(IK(x)) = x; outside, IK raises instead of returning garbage."""
+    x = np.array([r * np.cos(phi), r * np.sin(phi), z])
+    if (kin.reachability(x) > 1e-9).any():
+        with pytest.raises(UnreachablePoseError):
+            kin.inverse_kinematics(x)
+        return
+    assume(kin.is_reachable(x, margin=1e-3))
+    q = kin.inverse_kinematics(x)
+    assert np.abs(kin.forward_kinematics(q) - x).max() <= 1e-10
+
+
+def test_unreachable_point_names_point_and_chain() -> None:
+    with pytest.raises(UnreachablePoseError) as info:
+        kin.inverse_kinematics([2.0, 0.0, -0.5])
+    err = info.value
+    assert err.chain in (1, 2, 3)
+    np.testing.assert_array_equal(err.point, [2.0, 0.0, -0.5])
+    assert "2" in str(err) and "chain" in str(err)
+    with pytest.raises(UnreachablePoseError) as info:
+        kin.inverse_kinematics([[0, 0, -0.6], [0, 0, 0.2]])
+    assert info.value.index == 1
+
+
+@pytest.mark.parametrize(
+    "bad", [[np.nan, 0, -0.6], [0, np.inf, -0.6], [0.0, -0.6], [[0.0, 0.0]], "abc"]
+)
+def test_bad_points_raise_typed_errors(bad: object) -> None:
+    with pytest.raises(InvalidInputError) as info:
+        kin.inverse_kinematics(bad)  # type: ignore[arg-type]
+    assert "x" in str(info.value)
+
+
+def test_forward_kinematics_of_impossible_angles() -> None:
+    with pytest.raises(AssemblyError):
+        kin.forward_kinematics([0.0, 0.0, 3.14159], DeltaParameters(l=0.39))
+
+
+def test_serial_singularity_measure_vanishes_on_the_boundary() -> None:
+    # along a ray from the centre, the measure of some chain goes to zero at the boundary
+    d = np.array([1.0, 0.0, -0.8]) / np.linalg.norm([1.0, 0.0, -0.8])
+    lo, hi = 0.3, 2.0
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if (kin.reachability(mid * d) <= 0).all():
+            lo = mid
+        else:
+            hi = mid
+    q = kin.inverse_kinematics(lo * d)
+    assert kin.singularity_measures(q).serial.min() < 1e-5
+    with pytest.raises(SingularityError) as info:
+        kin.jacobian(q)
+    assert info.value.kind == "serial"
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("L", -0.3),
+        ("l", 0.0),
+        ("Rb", float("nan")),
+        ("m_a", -1.0),
+        ("l", 0.3),
+        ("L_c", 0.5),
+        ("I_arm", 1e-4),
+        ("rod_radius", 0.03),
+    ],
+)
+def test_invalid_parameters_name_the_field(field: str, value: float) -> None:
+    with pytest.raises(InvalidParameterError) as info:
+        DeltaParameters(**{field: value})
+    assert info.value.name == field
+    assert field in str(info.value)
+
+
+def test_workspace_sampler_respects_reachability() -> None:
+    x = kin.sample_workspace(200, seed=1, margin=0.05)
+    assert x.shape == (200, 3)
+    assert (kin.reachability(x) <= -0.05).all()
+    assert kin.is_reachable(x).all()
+    assert (x[:, 2] < 0).all()
