@@ -1,0 +1,284 @@
+"""The robot description as a tested asset: generated = checked in, every reader agrees,
+assembled configurations are closed, and the model files ship with the package."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+import textwrap
+import venv
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from delta_pin import kinematics as kin
+from delta_pin.description import NAMES, closures_yaml, srdf_string, urdf_string, write_description
+from delta_pin.errors import (
+    ClosureViolationError,
+    InvalidInputError,
+    InvalidParameterError,
+    ModelFileError,
+)
+from delta_pin.model import DeltaModel, model_dir, model_files, named_poses
+from delta_pin.parameters import DeltaParameters
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def dm() -> DeltaModel:
+    return DeltaModel.load()
+
+
+@pytest.fixture(scope="module")
+def points() -> np.ndarray:
+    return kin.sample_workspace(1000, seed=42)
+
+
+def test_checked_in_files_equal_the_generator(tmp_path: Path) -> None:
+    """A change of the generator (or a hand edit) must be followed by `delta-pin urdf`."""
+    write_description(tmp_path)
+    for name in ("delta.urdf", "delta.yaml", "delta.srdf"):
+        fresh = (tmp_path / name).read_text()
+        shipped = (ROOT / "urdf" / name).read_text()
+        assert fresh == shipped, f"urdf/{name} is stale: run `delta-pin urdf --out urdf`"
+
+
+def test_model_dir_resolves_the_source_tree() -> None:
+    assert (model_dir() / "delta.urdf").is_file()
+    assert set(model_files()) >= {"urdf", "yaml", "srdf"}
+
+
+def test_pinocchio_loads_the_urdf_and_the_tree_has_the_expected_shape(dm: DeltaModel) -> None:
+    model = pin.buildModelFromUrdf(str(model_files()["urdf"]))
+    assert model.nq == model.nv == 21  # 3 motors + 6 rods x 2 + platform 6
+    assert [model.names[j] for j in range(1, model.njoints) if "motor" in model.names[j]] == [
+        "motor_1",
+        "motor_2",
+        "motor_3",
+    ]
+    for a, b in NAMES.closures:
+        assert model.existFrame(a) and model.existFrame(b)
+    assert len(dm.constraint_models) == 6
+    # the closures are independent: 18 constraints of rank 18, mobility 3
+    q = dm.assemble_from_position([0.05, -0.03, -0.66])
+    sv = np.linalg.svd(dm.closure_jacobian(q), compute_uv=False)
+    assert sv.min() > 1e-3 * sv.max()
+
+
+def test_inertias_match_table_ii(dm: DeltaModel) -> None:
+    p = dm.params
+    m = dm.model
+    assert pin.computeTotalMass(m) == pytest.approx(p.m_p + 3 * p.m_a + 3 * p.m_fa, rel=1e-12)
+    for i in (1, 2, 3):
+        jid = m.getJointId(f"motor_{i}")
+        ine = m.inertias[jid]
+        about_axis = ine.inertia[1, 1] + ine.mass * (ine.lever[0] ** 2 + ine.lever[2] ** 2)
+        assert about_axis == pytest.approx(p.I_arm, rel=1e-12)
+        assert ine.lever[0] == pytest.approx(p.lc)
+        assert m.armature[m.joints[jid].idx_v] == pytest.approx(p.I_act)
+    lumped = DeltaModel.load(mass_model="lumped").model
+    assert pin.computeTotalMass(lumped) == pytest.approx(pin.computeTotalMass(m), rel=1e-8)
+
+
+README_SNIPPET = re.compile(r"<!-- snippet: load-pinocchio -->\s*```python\n(.*?)```", re.DOTALL)
+
+
+def test_readme_snippet_closes_the_loops_verbatim(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The README's plain-Pinocchio snippet, run as written from the repository root."""
+    text = (ROOT / "README.md").read_text()
+    match = README_SNIPPET.search(text)
+    assert match, "README.md lost its load-pinocchio snippet"
+    monkeypatch.chdir(ROOT)
+    namespace: dict[str, object] = {}
+    exec(compile(match.group(1), "README.md", "exec"), namespace)  # noqa: S102
+    model, data = namespace["model"], namespace["data"]
+    constraints, q = namespace["constraints"], namespace["q"]
+    a = np.asarray(namespace["a"])
+    assert len(constraints) == 6  # type: ignore[arg-type]
+    assert np.isfinite(a).all()
+    # the snippet's configuration is closed and its acceleration keeps it closed
+    pin.framesForwardKinematics(model, data, q)
+    for cm in constraints:  # type: ignore[attr-defined]
+        p1 = data.oMi[cm.joint1_id] * cm.joint1_placement
+        p2 = data.oMi[cm.joint2_id] * cm.joint2_placement
+        assert np.linalg.norm(p1.translation - p2.translation) < 1e-12
+
+
+def test_yourdfpy_agrees_with_pinocchio(dm: DeltaModel, points: np.ndarray) -> None:
+    import yourdfpy
+
+    robot = yourdfpy.URDF.load(str(model_files()["urdf"]), load_meshes=False)
+    m, d = dm.model, dm.data
+    names = robot.actuated_joint_names
+    worst = 0.0
+    for x in points[:25]:
+        q = dm.assemble_from_position(x)
+        robot.update_cfg({n: q[dm.q_index(n)] for n in names})
+        pin.framesForwardKinematics(m, d, q)
+        for link in robot.link_map:
+            t = robot.get_transform(link)
+            fid = m.getFrameId(link)
+            worst = max(worst, float(np.abs(t[:3, 3] - d.oMf[fid].translation).max()))
+            worst = max(worst, float(np.abs(t[:3, :3] - d.oMf[fid].rotation).max()))
+    assert worst <= 1e-12
+
+
+def test_assembled_configurations_are_closed_and_place_the_platform(
+    dm: DeltaModel, points: np.ndarray
+) -> None:
+    worst_res = worst_pos = worst_rot = 0.0
+    for x in points:
+        q = dm.assemble_from_position(x)
+        worst_res = max(worst_res, float(np.abs(dm.closure_residual(q)).max()))
+        pose = dm.platform_pose(q)
+        qa = dm.actuated(q)
+        worst_pos = max(
+            worst_pos, float(np.abs(pose.translation - kin.forward_kinematics(qa)).max())
+        )
+        worst_rot = max(worst_rot, float(np.linalg.norm(pin.log3(pose.rotation))))
+        np.testing.assert_allclose(qa, kin.inverse_kinematics(x), atol=1e-14)
+    assert worst_res <= 1e-12
+    assert worst_pos <= 1e-10
+    assert worst_rot <= 1e-10
+
+
+def test_jacobian_equals_closed_loop_platform_velocity(dm: DeltaModel, points: np.ndarray) -> None:
+    rng = np.random.default_rng(7)
+    m, d = dm.model, dm.data
+    worst = 0.0
+    for x in points[:200]:
+        q = dm.assemble_from_position(x)
+        dq = rng.normal(size=3)
+        v = dm.assemble_velocity(q, dq)
+        assert np.abs(dm.closure_jacobian(q) @ v).max() < 1e-12  # in the null space
+        pin.forwardKinematics(m, d, q, v)
+        vel = pin.getFrameVelocity(m, d, dm.platform_frame, pin.LOCAL_WORLD_ALIGNED)
+        expected = kin.jacobian(dm.actuated(q)) @ dq
+        worst = max(worst, float(np.abs(vel.linear - expected).max() / np.abs(expected).max()))
+        assert np.abs(vel.angular).max() < 1e-12  # the parallelograms keep it translating
+    assert worst <= 1e-9
+
+
+def test_srdf_named_configurations_are_closed(dm: DeltaModel) -> None:
+    model = dm.model.copy()
+    pin.loadReferenceConfigurations(model, str(model_files()["srdf"]), False)
+    poses = named_poses()
+    for name in ("home", "pick", "place"):
+        q = model.referenceConfigurations[name]
+        assert np.abs(dm.closure_residual(np.asarray(q))).max() < 1e-12
+        np.testing.assert_allclose(
+            dm.platform_pose(np.asarray(q)).translation, poses[name], atol=1e-12
+        )
+    np.testing.assert_allclose(model.referenceConfigurations["home"], np.zeros(21), atol=1e-14)
+
+
+def test_another_size_of_delta_builds_and_closes() -> None:
+    p = DeltaParameters(L=0.35, l=0.8, Rb=0.15, Rp=0.05)
+    other = DeltaModel.load(p)
+    x = kin.sample_workspace(20, p, seed=3)
+    for xx in x:
+        assert np.abs(other.closure_residual(other.assemble_from_position(xx))).max() < 1e-12
+    assert "L=0.35" in urdf_string(p)
+    assert "rod_3b_tip" in closures_yaml(p)
+
+
+def test_cli_writes_the_description(tmp_path: Path) -> None:
+    from delta_pin.cli import main
+
+    assert main(["urdf", "--out", str(tmp_path), "--param", "L=0.32", "--no-mjcf"]) == 0
+    text = (tmp_path / "delta.urdf").read_text()
+    assert "L=0.32" in text
+    assert main(["urdf", "--out", str(tmp_path), "--param", "L=-1"]) == 1
+    assert main(["urdf", "--out", str(tmp_path), "--param", "nope=1"]) == 1
+
+
+def test_bad_inputs_raise_typed_errors(dm: DeltaModel, tmp_path: Path) -> None:
+    with pytest.raises(InvalidInputError):
+        dm.assemble([0.0, np.nan, 0.0])
+    with pytest.raises(InvalidInputError):
+        dm.assemble([0.0, 0.0])
+    with pytest.raises(InvalidInputError):
+        dm.closure_residual(np.zeros(20))
+    with pytest.raises(InvalidParameterError) as info:
+        DeltaModel.load(mass_model="heavy")  # type: ignore[arg-type]
+    assert "heavy" in str(info.value)
+    q = dm.assemble_from_position([0.0, 0.0, -0.6])
+    q[dm.q_index("elbow_1a_1")] += 1e-3
+    with pytest.raises(ClosureViolationError) as cinfo:
+        dm.check_closed(q)
+    assert cinfo.value.residual > 1e-4
+    with pytest.raises(ModelFileError):
+        DeltaModel.from_files(tmp_path / "none.urdf", tmp_path / "none.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("closed_loop: [[rod_1a_tip, nowhere]]\ntype: [3d]\nname_mot: [motor_1]\n")
+    with pytest.raises(ModelFileError) as minfo:
+        DeltaModel.from_files(model_files()["urdf"], bad)
+    assert "nowhere" in str(minfo.value)
+    with pytest.raises(InvalidParameterError):
+        dm.q_index("no_such_joint")
+
+
+def test_srdf_writer_formats_round_off_stably() -> None:
+    text = srdf_string({"x": {"motor_1": 1e-18, "motor_2": 0.1}})
+    assert 'value="0"' in text and 'value="0.1"' in text
+
+
+@pytest.mark.slow
+def test_wheel_ships_the_model_files(tmp_path: Path) -> None:
+    """Build a wheel, install it in a fresh virtual environment, load the model from there."""
+    wheel_dir = tmp_path / "wheel"
+    subprocess.run(
+        [sys.executable, "-m", "build", "--wheel", "--outdir", str(wheel_dir), str(ROOT)],
+        check=True,
+        capture_output=True,
+        timeout=600,
+    )
+    (wheel,) = wheel_dir.glob("delta_pin-*.whl")
+    env_dir = tmp_path / "venv"
+    venv.EnvBuilder(system_site_packages=True, with_pip=True).create(env_dir)
+    py = env_dir / "bin" / "python"
+    subprocess.run(
+        [
+            str(py),
+            "-m",
+            "pip",
+            "install",
+            "--no-deps",
+            "--no-index",
+            "--force-reinstall",
+            str(wheel),
+        ],
+        check=True,
+        capture_output=True,
+        timeout=600,
+    )
+    script = textwrap.dedent(
+        """
+        import numpy as np
+        import delta_pin
+        from delta_pin.model import DeltaModel, model_dir
+        d = model_dir()
+        assert "site-packages" in str(d), d
+        m = DeltaModel.load()
+        q = m.assemble_from_position([0.0, 0.0, -0.6])
+        print(d, float(np.abs(m.closure_residual(q)).max()))
+        """
+    )
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    out = subprocess.run(
+        [str(py), "-c", script],
+        check=True,
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        env=env,
+        timeout=300,
+    )
+    where, residual = out.stdout.split()
+    assert (Path(where) / "delta.urdf").is_file()
+    assert float(residual) < 1e-12
