@@ -12,6 +12,7 @@ payload, joint friction, motor torque limits and encoder quantisation and noise.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -419,6 +420,9 @@ class FullPlant:
         else:
             fric = self._friction
             self.q, self.v = self.integ.step(self.q, self.v, full, lambda q, v: full + fric(v))
+        self._after_step()
+
+    def _after_step(self) -> None:
         self.steps += 1
         self.time += self.dt
         n = self.steps
@@ -431,6 +435,22 @@ class FullPlant:
         """Hold tau [N m] for ``duration`` [s] (a whole number of steps, rounded)."""
         for _ in range(max(1, round(duration / self.dt))):
             self.step(tau)
+
+    def step_feedback(self, law: Callable[[Array, Array], ArrayLike]) -> None:
+        """Advance by dt under a continuous-time motor torque law tau = law(q_act, dq_act),
+        evaluated at every integrator stage (no zero-order hold): for conservative or
+        analytic inputs, e.g. the energy test's spring."""
+        mv, mq = self._motor_v, self._motor_q
+
+        def torque(q: Array, v: Array) -> Array:
+            full = np.zeros(self.model.nv)
+            full[mv] = _check_tau(law(q[mq], v[mv]), self.time)
+            if self.friction is not None:
+                full += self._friction(v)
+            return full
+
+        self.q, self.v = self.integ.step(self.q, self.v, None, torque)
+        self._after_step()
 
     def project(self) -> None:
         """Put the state exactly back on the closure manifold (see ``projection_every``)."""

@@ -1,0 +1,272 @@
+"""Two dynamics, one truth: PaperModel against the full constrained plant."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from delta_pin import kinematics as kin
+from delta_pin.errors import (
+    ClosureViolationError,
+    InvalidInputError,
+    InvalidParameterError,
+    SimulationDivergedError,
+)
+from delta_pin.paper_model import PaperModel
+from delta_pin.plant import Encoder, Friction, FullPlant, Payload, SimplifiedPlant
+from delta_pin.trajectory import default_cycle
+
+PM = PaperModel()
+
+
+@pytest.fixture(scope="module")
+def lumped() -> FullPlant:
+    return FullPlant(mass_model="lumped")
+
+
+@pytest.fixture(scope="module")
+def distributed() -> FullPlant:
+    return FullPlant()
+
+
+@pytest.fixture(scope="module")
+def states() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(1214)
+    q = kin.inverse_kinematics(kin.sample_workspace(1000, seed=1214))
+    return q, rng.normal(0.0, 1.5, q.shape), rng.normal(0.0, 10.0, q.shape)
+
+
+def _rel(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.abs(a - b).max() / np.abs(b).max())
+
+
+def test_lumped_plant_inverse_dynamics_equals_the_paper_model(
+    lumped: FullPlant, states: tuple[np.ndarray, np.ndarray, np.ndarray]
+) -> None:
+    q, dq, ddq = states
+    tau_paper = PM.inverse_dynamics(q, dq, ddq)
+    worst = max(
+        _rel(lumped.inverse_dynamics(q[k], dq[k], ddq[k])[0], tau_paper[k]) for k in range(len(q))
+    )
+    assert worst <= 1e-6
+
+
+def test_lumped_plant_forward_dynamics_equals_the_paper_model(
+    lumped: FullPlant, states: tuple[np.ndarray, np.ndarray, np.ndarray]
+) -> None:
+    q, dq, ddq = states
+    tau = PM.inverse_dynamics(q, dq, ddq)
+    worst = max(_rel(lumped.forward_dynamics(q[k], dq[k], tau[k]), ddq[k]) for k in range(300))
+    assert worst <= 1e-6
+    # and the paper model's own forward dynamics inverts its inverse dynamics
+    assert _rel(PM.forward_dynamics(q, dq, tau), ddq) <= 1e-9
+
+
+def test_lumped_plant_along_the_pick_and_place_path(lumped: FullPlant) -> None:
+    ref = default_cycle().precompute(0.02)
+    worst = 0.0
+    for q, dq, ddq in zip(ref.q, ref.dq, ref.ddq, strict=True):
+        tau = lumped.inverse_dynamics(q, dq, ddq)[0]
+        worst = max(worst, _rel(tau, PM.inverse_dynamics(q, dq, ddq)))
+        # accelerations vanish during rests: relative to the path's largest acceleration
+        error = np.abs(lumped.forward_dynamics(q, dq, tau) - ddq).max() / np.abs(ref.ddq).max()
+        worst = max(worst, float(error))
+    assert worst <= 1e-6
+
+
+def test_statics_lumped_holding_torque_is_the_paper_gravity(
+    lumped: FullPlant, states: tuple[np.ndarray, np.ndarray, np.ndarray]
+) -> None:
+    q = states[0][:200]
+    worst = max(_rel(lumped.reduced_gravity(qq), PM.gravity(qq)) for qq in q)
+    assert worst <= 1e-9
+
+
+def test_distributed_plant_differs_from_the_paper_in_inertia_only(
+    distributed: FullPlant, states: tuple[np.ndarray, np.ndarray, np.ndarray]
+) -> None:
+    """The rods' centres of mass are midway between elbow and ball, so their weight splits
+    half-half exactly as the paper assumes: gravity agrees; their rotational inertia and the
+    velocity-squared terms do not."""
+    q, dq, ddq = states
+    g_diff = max(_rel(distributed.reduced_gravity(qq), PM.gravity(qq)) for qq in q[:100])
+    assert g_diff <= 1e-9
+    m_diff = max(_rel(distributed.reduced_mass_matrix(qq), PM.mass_matrix(qq)) for qq in q[:100])
+    assert 1e-3 < m_diff < 0.5
+    tau_diff = max(
+        _rel(
+            distributed.inverse_dynamics(q[k], dq[k], ddq[k])[0],
+            PM.inverse_dynamics(q[k], dq[k], ddq[k]),
+        )
+        for k in range(100)
+    )
+    assert tau_diff > 1e-3
+
+
+def test_payload_adds_to_the_platform_mass(lumped: FullPlant) -> None:
+    plant = FullPlant(mass_model="lumped")
+    plant.set_payload(Payload(1.0))
+    for q in kin.inverse_kinematics(kin.sample_workspace(20, seed=5)):
+        assert _rel(plant.reduced_gravity(q), PM.gravity(q, payload=1.0)) <= 1e-9
+    plant.set_payload(None)
+    q = kin.inverse_kinematics([0.0, 0.0, -0.6])
+    assert _rel(plant.reduced_gravity(q), PM.gravity(q)) <= 1e-9
+
+
+def test_energy_is_conserved_under_a_spring(distributed: FullPlant) -> None:
+    """tau = -K (q - q0): kinetic + gravity + spring energy is constant (RK4, dt = 1 ms,
+    the spring evaluated at every stage). Relative to the largest kinetic energy."""
+    plant = FullPlant(dt=1e-3)
+    q0 = kin.inverse_kinematics([0.0, 0.0, -0.65])
+    plant.reset(q0 + np.array([0.15, -0.1, 0.05]))
+    stiffness = 20.0
+
+    def energy() -> tuple[float, float]:
+        kinetic, gravity = plant.energy()
+        spring = 0.5 * stiffness * float(np.sum((plant.actuated_position() - q0) ** 2))
+        return kinetic + gravity + spring, kinetic
+
+    e0, _ = energy()
+    deviation, kinetic_max = 0.0, 0.0
+    for k in range(2000):
+        plant.step_feedback(lambda q, dq: -stiffness * (q - q0))
+        if k % 10 == 0:
+            e, kinetic = energy()
+            deviation, kinetic_max = max(deviation, abs(e - e0)), max(kinetic_max, kinetic)
+    assert kinetic_max > 0.1  # it really oscillates
+    assert deviation / kinetic_max <= 1e-6
+
+
+def test_friction_dissipates(distributed: FullPlant) -> None:
+    plant = FullPlant(friction=Friction(viscous=0.05, coulomb=0.02))
+    q0 = kin.inverse_kinematics([0.0, 0.0, -0.65])
+    plant.reset(q0 + 0.1)
+    stiffness = 20.0
+
+    def energy() -> float:
+        kinetic, gravity = plant.energy()
+        return (
+            kinetic
+            + gravity
+            + 0.5 * stiffness * float(np.sum((plant.actuated_position() - q0) ** 2))
+        )
+
+    values = []
+    for _ in range(10):
+        for _ in range(50):
+            plant.step_feedback(lambda q, dq: -stiffness * (q - q0))
+        values.append(energy())
+    assert all(b < a for a, b in zip(values, values[1:], strict=False))
+
+
+@pytest.mark.slow
+def test_closure_drift_over_60_s_with_payload_changes() -> None:
+    plant = FullPlant(dt=1e-3)
+    x0 = np.array([0.0, 0.0, -0.65])
+    t = np.arange(60_000) * 1e-3
+    x = x0 + np.stack(
+        [0.15 * np.sin(np.pi * t), 0.1 * np.sin(0.6 * np.pi * t), 0.05 * np.sin(1.4 * np.pi * t)], 1
+    )
+    q_d = kin.inverse_kinematics(x)
+    plant.reset(q_d[0])
+    box = Payload.box(1.0, (0.06, 0.06, 0.06), (0.0, 0.0, -0.035))
+    drift = 0.0
+    for k in range(len(t)):
+        if k % 2500 == 0:
+            plant.set_payload(box if (k // 2500) % 2 else None)
+        plant.step(
+            1045.0 * (q_d[k] - plant.q[plant.delta.motor_q]) - 63.0 * plant.v[plant.delta.motor_v]
+        )
+        if k % 100 == 0:
+            drift = max(drift, plant.closure_residual())
+    assert drift <= 1e-9
+    # the tree still agrees with the closed-form kinematics at the end
+    np.testing.assert_allclose(
+        plant.platform_position(), kin.forward_kinematics(plant.actuated_position()), atol=1e-9
+    )
+
+
+def test_convergence_order_of_both_integrators() -> None:
+    q0 = kin.inverse_kinematics([0.05, 0.0, -0.65])
+
+    def run(dt: float, integrator: str) -> np.ndarray:
+        plant = FullPlant(dt=dt, integrator=integrator)  # type: ignore[arg-type]
+        plant.reset(q0)
+        for _ in range(round(0.2 / dt)):
+            plant.step_feedback(lambda q, dq: -30.0 * (q - q0 - 0.1) - 0.5 * dq)
+        return plant.actuated_position()
+
+    reference = run(1.25e-4, "rk4")
+    for integrator, expected in (("rk4", 4.0), ("semi-implicit", 1.0)):
+        errors = [np.abs(run(dt, integrator) - reference).max() for dt in (4e-3, 2e-3, 1e-3)]
+        orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+        assert orders.min() > expected - 0.5, (integrator, errors, orders)
+
+
+def test_simplified_plant_integrates_the_paper_model() -> None:
+    plant = SimplifiedPlant(dt=1e-3)
+    q0 = kin.inverse_kinematics([0.0, 0.0, -0.65])
+    plant.reset(q0)
+    hold = PM.gravity(q0)
+    for _ in range(200):
+        plant.step(hold)
+    assert np.abs(plant.actuated_position() - q0).max() < 1e-12
+    plant.set_payload(Payload(1.0))
+    for _ in range(50):
+        plant.step(hold)
+    assert plant.actuated_position()[0] > q0[0]  # the payload pulls the arms down
+
+
+def test_bad_input_raises_typed_errors(distributed: FullPlant) -> None:
+    plant = FullPlant()
+    plant.reset(kin.inverse_kinematics([0.0, 0.0, -0.6]))
+    for bad in ([np.nan, 0.0, 0.0], [np.inf, 0.0, 0.0], [0.0, 0.0]):
+        with pytest.raises(InvalidInputError) as info:
+            plant.step(bad)
+        assert "tau" in str(info.value)
+    for dt in (0.0, -1e-3, float("nan")):
+        with pytest.raises(InvalidParameterError) as pinfo:
+            FullPlant(dt=dt)
+        assert pinfo.value.name == "dt"
+        with pytest.raises(InvalidParameterError):
+            SimplifiedPlant(dt=dt)
+    with pytest.raises(InvalidParameterError) as pinfo:
+        Payload(-1.0)
+    assert "payload.mass" in str(pinfo.value)
+    with pytest.raises(InvalidParameterError):
+        PM.gravity(np.zeros(3), payload=-0.5)
+    q = plant.q.copy()
+    q[plant.delta.q_index("platform_z")] += 1e-3
+    with pytest.raises(ClosureViolationError):
+        plant.set_state(q, np.zeros(21))
+    v = plant.delta.assemble_velocity(plant.q, [0.1, 0.0, 0.0])
+    v[plant.delta.q_index("platform_x")] += 0.1
+    with pytest.raises(ClosureViolationError):
+        plant.set_state(plant.q, v)
+    with pytest.raises(InvalidParameterError):
+        FullPlant(integrator="euler")  # type: ignore[arg-type]
+
+
+def test_a_diverging_run_reports_time_and_state() -> None:
+    plant = FullPlant(check_every=1)
+    plant.reset(kin.inverse_kinematics([0.0, 0.0, -0.6]))
+    with pytest.raises(SimulationDivergedError) as info:
+        for _ in range(2000):
+            plant.step([1e7, -1e7, 1e7])
+    err = info.value
+    assert err.time > 0.0
+    assert err.q.shape == (21,) and err.v.shape == (21,)
+    assert "t=" in str(err)
+
+
+def test_torque_limit_and_encoder() -> None:
+    plant = FullPlant(torque_limit=2.0, encoder=Encoder(resolution=1e-3, noise=1e-4, seed=3))
+    plant.reset(kin.inverse_kinematics([0.0, 0.0, -0.6]))
+    plant.step([10.0, -10.0, 1.0])
+    np.testing.assert_array_equal(plant.last_tau, [2.0, -2.0, 1.0])
+    qm, _ = plant.measure()
+    assert np.allclose(np.round(qm / 1e-3) * 1e-3, qm, atol=1e-15)
+    plant.reset(kin.inverse_kinematics([0.0, 0.0, -0.6]))
+    first = plant.measure()[0]
+    plant.reset(kin.inverse_kinematics([0.0, 0.0, -0.6]))
+    np.testing.assert_array_equal(plant.measure()[0], first)  # seeded: repeatable

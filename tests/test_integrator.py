@@ -1,0 +1,112 @@
+"""The generic integrator on example-robot-data's double pendulum, against plain Pinocchio."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from delta_pin.errors import InvalidParameterError
+from delta_pin.integrator import ConstrainedIntegrator
+
+
+def _erd_file(relative: str) -> Path:
+    """A file of example-robot-data (its wheel ships data only, under cmeel.prefix/share)."""
+    import importlib.metadata as md
+
+    dist = md.distribution("example-robot-data")
+    for f in dist.files or []:
+        if str(f).endswith(relative):
+            return Path(str(dist.locate_file(f)))
+    pytest.fail(f"example-robot-data has no {relative}")
+
+
+@pytest.fixture(scope="module")
+def pendulum() -> pin.Model:
+    return pin.buildModelFromUrdf(
+        str(_erd_file("double_pendulum_description/urdf/double_pendulum.urdf"))
+    )
+
+
+def _reference_rk4(model: pin.Model, q: np.ndarray, v: np.ndarray, dt: float, n: int):
+    """Textbook RK4 with pin.aba and pin.integrate, written independently of ours."""
+    data = model.createData()
+
+    def f(qq, vv):
+        return pin.aba(model, data, qq, vv, np.zeros(model.nv)).copy()
+
+    for _ in range(n):
+        k1v, k1q = f(q, v), v
+        q2 = pin.integrate(model, q, 0.5 * dt * k1q)
+        k2v, k2q = f(q2, v + 0.5 * dt * k1v), v + 0.5 * dt * k1v
+        q3 = pin.integrate(model, q, 0.5 * dt * k2q)
+        k3v, k3q = f(q3, v + 0.5 * dt * k2v), v + 0.5 * dt * k2v
+        q4 = pin.integrate(model, q, dt * k3q)
+        k4v, k4q = f(q4, v + dt * k3v), v + dt * k3v
+        q = pin.integrate(model, q, dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q))
+        v = v + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    return q, v
+
+
+def test_unconstrained_rk4_equals_plain_pinocchio(pendulum: pin.Model) -> None:
+    integ = ConstrainedIntegrator(pendulum, dt=1e-3, integrator="rk4")
+    q0, v0 = np.array([0.7, -0.4]), np.array([0.5, 1.0])
+    q, v = q0.copy(), v0.copy()
+    for _ in range(500):
+        q, v = integ.step(q, v, np.zeros(pendulum.nv))
+    q_ref, v_ref = _reference_rk4(pendulum, q0, v0, 1e-3, 500)
+    assert np.abs(q - q_ref).max() < 1e-12
+    assert np.abs(v - v_ref).max() < 1e-12
+
+
+def test_rk4_is_fourth_order_and_euler_first(pendulum: pin.Model) -> None:
+    q0, v0 = np.array([1.0, -0.5]), np.zeros(2)
+    q_fine, _ = _reference_rk4(pendulum, q0, v0, 1e-4, 5000)
+    for method, expected in (("rk4", 4.0), ("semi-implicit", 1.0)):
+        errors = []
+        for dt in (4e-3, 2e-3, 1e-3):
+            integ = ConstrainedIntegrator(pendulum, dt=dt, integrator=method)  # type: ignore[arg-type]
+            q, v = q0.copy(), v0.copy()
+            for _ in range(round(0.5 / dt)):
+                q, v = integ.step(q, v, np.zeros(2))
+            errors.append(np.abs(q - q_fine).max())
+        order = np.log2(errors[0] / errors[1]), np.log2(errors[1] / errors[2])
+        assert min(order) > expected - 0.3, (method, errors, order)
+
+
+def test_a_pinned_pendulum_keeps_its_constraint_and_its_energy(pendulum: pin.Model) -> None:
+    """Pin the second link's tip to where it starts: a closed loop through the world."""
+    model = pendulum
+    data = model.createData()
+    q0 = np.array([0.6, -1.2])
+    pin.forwardKinematics(model, data, q0)
+    tip_joint = model.njoints - 1
+    tip = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.2]))
+    world = data.oMi[tip_joint] * tip
+    cm = pin.RigidConstraintModel(
+        pin.ContactType.CONTACT_3D, model, tip_joint, tip, 0, world, pin.ReferenceFrame.LOCAL
+    )
+    integ = ConstrainedIntegrator(model, [cm], dt=1e-3, integrator="rk4")
+    q, v = q0.copy(), np.zeros(2)
+    # the pinned double pendulum is a single closed chain with one degree of freedom at most;
+    # with the tip fixed in 3D it is locked: it must not move under gravity
+    for _ in range(1000):
+        q, v = integ.step(q, v, np.zeros(2))
+    pin.forwardKinematics(model, data, q)
+    assert np.linalg.norm((data.oMi[tip_joint] * tip).translation - world.translation) < 1e-9
+    assert np.abs(q - q0).max() < 1e-6
+
+
+def test_invalid_settings_raise(pendulum: pin.Model) -> None:
+    with pytest.raises(InvalidParameterError) as info:
+        ConstrainedIntegrator(pendulum, dt=0.0)
+    assert info.value.name == "dt"
+    with pytest.raises(InvalidParameterError):
+        ConstrainedIntegrator(pendulum, dt=-1e-3)
+    with pytest.raises(InvalidParameterError) as info:
+        ConstrainedIntegrator(pendulum, integrator="euler")  # type: ignore[arg-type]
+    assert "rk4" in str(info.value)
+    with pytest.raises(InvalidParameterError):
+        ConstrainedIntegrator(pendulum, baumgarte=(-1.0, 0.0))
