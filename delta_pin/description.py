@@ -505,6 +505,6 @@ def _atomic_write(path: Path, text: str) -> Path:
 
 
 def _fmt(value: float) -> str:
-    """Joint values for the SRDF: 15 significant digits, round-off below 1e-14 written as 0,
+    """Joint values for the SRDF: 14 significant digits, round-off below 1e-14 written as 0,
     so the file does not change with the last bits of a platform's libm."""
-    return "0" if abs(value) < 1e-14 else f"{value:.15g}"
+    return "0" if abs(value) < 1e-14 else f"{value:.14g}"

@@ -49,6 +49,7 @@ __all__ = [
     "singularity_measures",
     "SingularityMeasures",
     "terms_one",
+    "forward_kinematics_one",
 ]
 
 #: Azimuth of chains 1, 2, 3 [rad].
@@ -435,7 +436,7 @@ def _solve3(m: list[list[float]], b: list[float]) -> list[float]:
 
 
 def terms_one(
-    q: Array, dq: Array, params: DeltaParameters
+    q: Array, dq: Array, params: DeltaParameters, with_jacobian: bool = True
 ) -> tuple[list[list[float]], list[float], list[float]]:
     """X, J and dJ/dt dq for ONE state on Python floats: the lean path of dynamics loops.
 
@@ -444,6 +445,7 @@ def terms_one(
     overhead (a 3x3 problem costs more in numpy calls than in arithmetic).
     Returns (J as nested lists, row-major; dJ/dt dq; X). ``q`` and ``dq`` must be
     finite, of length 3. Raises :class:`SingularityError` or :class:`AssemblyError`.
+    ``with_jacobian=False`` returns only X (empty lists for J and dJ/dt dq).
     """
     p = params
     big_l, rb, rp, ll = p.L, p.Rb, p.Rp, p.l
@@ -478,6 +480,8 @@ def terms_one(
     h = math.sqrt(h2) * (-1.0 if ez[2] >= 0.0 else 1.0)
     c1 = (cx[0], cy[0], cz[0])
     x = [c1[k] + xs * ex[k] + ys * ey[k] + h * ez[k] for k in range(3)]
+    if not with_jacobian:
+        return [], [], x
     # n_i = P_i - A_i; dA_i/dq_i; d2A_i/dq_i^2
     n = [[x[0] + rp * _UX[k] - ax[k], x[1] + rp * _UY[k] - ay[k], x[2] - az[k]] for k in range(3)]
     da = [[-big_l * s[k] * _UX[k], -big_l * s[k] * _UY[k], -big_l * c[k]] for k in range(3)]
@@ -503,3 +507,14 @@ def terms_one(
         rhs.append(djq * dqs[k] - (dn[0] * xdot[0] + dn[1] * xdot[1] + dn[2] * xdot[2]))
     djdq = _solve3(n, rhs)
     return jac, djdq, x
+
+
+def forward_kinematics_one(q: ArrayLike, params: DeltaParameters | None = None) -> Array:
+    """Platform centre X [m] for ONE configuration, on Python floats (see :func:`terms_one`).
+
+    Same result as :func:`forward_kinematics`, for hot loops; ``q`` must be finite (3,).
+    """
+    p = _params(params)
+    qq = np.asarray(q, dtype=float)
+    _, _, x = terms_one(qq, np.zeros(3), p, with_jacobian=False)
+    return np.array(x)

@@ -58,6 +58,8 @@ MASS_MODELS: tuple[str, ...] = ("distributed", "lumped")
 LUMPED_ROD_MASS_FRACTION = 1e-9
 
 Array = NDArray[np.float64]
+_COS_AZ = tuple(math.cos(a) for a in kin.AZIMUTHS)
+_SIN_AZ = tuple(math.sin(a) for a in kin.AZIMUTHS)
 
 
 def model_dir() -> Path:
@@ -144,6 +146,8 @@ class DeltaModel:
     platform_frame: int = field(init=False, repr=False)
     _closures: list[_Closure] = field(init=False, repr=False)
     _q_index: dict[str, int] = field(init=False, repr=False)
+    _chain_index: list[tuple[int, ...]] = field(init=False, repr=False)
+    _platform_index: tuple[int, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         m = self.model
@@ -157,6 +161,20 @@ class DeltaModel:
         self.motor_q = np.array([m.joints[m.getJointId(j)].idx_q for j in self.motor_joints])
         self.motor_v = np.array([m.joints[m.getJointId(j)].idx_v for j in self.motor_joints])
         self.passive_v = np.setdiff1d(np.arange(m.nv), self.motor_v)
+        self._chain_index = [
+            tuple(
+                self._q_index[name]
+                for name in (
+                    NAMES.motor(i),
+                    NAMES.elbow(i, "a", 1),
+                    NAMES.elbow(i, "a", 2),
+                    NAMES.elbow(i, "b", 1),
+                    NAMES.elbow(i, "b", 2),
+                )
+            )
+            for i in CHAINS
+        ]
+        self._platform_index = tuple(self._q_index[n] for n in PLATFORM_JOINTS[:3])
         self.platform_frame = m.getFrameId(NAMES.platform)
         self.platform_joint = m.frames[self.platform_frame].parentJoint
         self._closures = []
@@ -276,7 +294,7 @@ class DeltaModel:
         identity orientation. Residual of every closure <= 1e-12 m.
         """
         qa = _as3(q_act, "q_act")
-        x = kin.forward_kinematics(qa, self.params)
+        x = kin.forward_kinematics_one(qa, self.params)
         return self._assemble(qa, x)
 
     def assemble_from_position(self, x: ArrayLike) -> Array:
@@ -288,22 +306,25 @@ class DeltaModel:
     def _assemble(self, qa: Array, x: Array) -> Array:
         p = self.params
         q = np.zeros(self.model.nq)
-        u, v = kin.chain_axes()
-        elbows = kin.elbow_positions(qa, p)
         beta = rod_hang_angle(p)
-        for k, i in enumerate(CHAINS):
-            d = (x + p.Rp * u[k] - elbows[k]) / p.l
-            dx, dy, dz = d @ u[k], d @ v[k], d[2]
+        x0, x1, x2 = float(x[0]), float(x[1]), float(x[2])
+        idx = self._chain_index
+        for k in range(3):
+            c, s = _COS_AZ[k], _SIN_AZ[k]
+            qk = float(qa[k])
+            # (P_i - A_i) / l in the chain frame (u_i, v_i, z)
+            px, py = x0 * c + x1 * s, -x0 * s + x1 * c
+            dx = (px + p.Rp - p.Rb - p.L * math.cos(qk)) / p.l
+            dy = py / p.l
+            dz = (x2 + p.L * math.sin(qk)) / p.l
             theta2 = math.asin(max(-1.0, min(1.0, dy)))
-            alpha = math.atan2(-dx, -dz)
-            theta1 = alpha - qa[k] - beta
-            q[self._q_index[NAMES.motor(i)]] = qa[k]
-            for side in SIDES:
-                q[self._q_index[NAMES.elbow(i, side, 1)]] = theta1
-                q[self._q_index[NAMES.elbow(i, side, 2)]] = theta2
-        offset = x - np.array([0.0, 0.0, p.home_height])
-        for axis, name in enumerate(PLATFORM_JOINTS[:3]):
-            q[self._q_index[name]] = offset[axis]
+            theta1 = math.atan2(-dx, -dz) - qk - beta
+            motor, e1a, e2a, e1b, e2b = idx[k]
+            q[motor] = qk
+            q[e1a] = q[e1b] = theta1
+            q[e2a] = q[e2b] = theta2
+        px_, py_, pz_ = self._platform_index
+        q[px_], q[py_], q[pz_] = x0, x1, x2 - p.home_height
         return q
 
     def assemble_velocity(self, q: ArrayLike, dq_act: ArrayLike) -> Array:
