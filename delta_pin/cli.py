@@ -124,9 +124,63 @@ def _run_kinematics(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_compare_models(sub: argparse._SubParsersAction) -> Runner:
+    p = sub.add_parser(
+        "compare-models",
+        help="compare the paper's simplified dynamics with the full closed-loop plant",
+        description=(
+            "Along the default pick-and-place cycle (or --trajectory FILE), the motor torques "
+            "each model needs (the full plant's from constrained inverse dynamics); over seeded "
+            "random workspace points, the joint-space mass matrices M(q) and gravity torques "
+            "G(q). Prints max / RMS / relative differences and writes "
+            "compare_models_<mass model>.json and .png into --out."
+        ),
+    )
+    p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
+    p.add_argument(
+        "--mass-model",
+        choices=("distributed", "lumped", "both"),
+        default="both",
+        help="full plant's mass model: rods with their inertia (distributed), the paper's "
+        "assumptions (lumped), or both (default)",
+    )
+    p.add_argument("--points", type=int, default=300, help="workspace points (default 300)")
+    p.add_argument("--dt", type=float, default=0.01, help="path sampling step [s] (0.01)")
+    p.add_argument("--payload", type=float, default=0.0, help="payload on the platform [kg]")
+    p.add_argument("--trajectory", type=Path, default=None, help="cycle file (TOML or JSON)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the workspace points")
+    return _run_compare_models
+
+
+def _run_compare_models(args: argparse.Namespace) -> int:
+    from .comparison import compare_models, write_comparison
+    from .trajectory import load_cycle
+
+    traj = load_cycle(args.trajectory) if args.trajectory is not None else None
+    kinds = ("distributed", "lumped") if args.mass_model == "both" else (args.mass_model,)
+    print(f"{'full plant':12s} {'quantity':22s} {'max':>11s} {'rms':>11s} {'relative':>10s}")
+    for kind in kinds:
+        cmp = compare_models(
+            mass_model=kind,
+            trajectory=traj,
+            dt=args.dt,
+            n_points=args.points,
+            seed=args.seed,
+            payload=args.payload,
+        )
+        for name, st in cmp.summary.items():
+            print(
+                f"{kind:12s} {name:22s} {st['max']:11.3e} {st['rms']:11.3e} {st['relative']:10.2e}"
+            )
+        for path in write_comparison(cmp, args.out).values():
+            print(f"  wrote {path}")
+    return 0
+
+
 _COMMANDS: tuple[Callable[[argparse._SubParsersAction], Runner], ...] = (
     _add_urdf,
     _add_kinematics,
+    _add_compare_models,
 )
 
 

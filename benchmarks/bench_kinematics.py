@@ -1,0 +1,50 @@
+"""Cost of the closed-form kinematics per point: one point at a time and vectorised.
+
+Run: python benchmarks/bench_kinematics.py [--points 100000]
+Prints microseconds per point (best of several repeats; the machine is noisy,
+so compare the ratios printed in one run, not figures across runs).
+"""
+
+from __future__ import annotations
+
+import argparse
+import timeit
+
+from delta_pin import kinematics as kin
+
+
+def best(fn, number: int, repeat: int = 5) -> float:
+    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--points", type=int, default=100_000)
+    args = parser.parse_args()
+    x = kin.sample_workspace(args.points, seed=0)
+    q = kin.inverse_kinematics(x)
+    one_x, one_q = x[0], q[0]
+    rows = [
+        ("IK, one point", best(lambda: kin.inverse_kinematics(one_x), 2000)),
+        ("FK, one point", best(lambda: kin.forward_kinematics(one_q), 2000)),
+        ("FK, one point (lean float path)", best(lambda: kin.forward_kinematics_one(one_q), 2000)),
+        ("Jacobian, one point", best(lambda: kin.jacobian(one_q), 2000)),
+        (
+            f"IK, vectorised over {args.points}",
+            best(lambda: kin.inverse_kinematics(x), 1, 3) / len(x),
+        ),
+        (
+            f"FK, vectorised over {args.points}",
+            best(lambda: kin.forward_kinematics(q), 1, 3) / len(x),
+        ),
+        (f"Jacobian, vectorised over {args.points}", best(lambda: kin.jacobian(q), 1, 3) / len(x)),
+    ]
+    print(f"{'operation':45s} {'us/point':>10s}")
+    for name, seconds in rows:
+        print(f"{name:45s} {seconds * 1e6:10.3f}")
+    ik, fk = rows[0][1] / rows[4][1], rows[1][1] / rows[5][1]
+    print(f"vectorised speed-up, IK: {ik:.0f}x, FK: {fk:.0f}x")
+
+
+if __name__ == "__main__":
+    main()
