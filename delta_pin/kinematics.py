@@ -489,23 +489,34 @@ def terms_one(
     jq = [n[k][0] * da[k][0] + n[k][1] * da[k][1] + n[k][2] * da[k][2] for k in range(3)]
     if min(abs(v) for v in jq) < SINGULAR_TOL * ll * big_l:
         raise SingularityError(q, "serial", min(abs(v) for v in jq) / (ll * big_l))
-    # J = Jx^-1 diag(jq): column k solves n X = jq_k e_k
-    cols = [
-        _solve3(n, [jq[0] if k == 0 else 0.0, jq[1] if k == 1 else 0.0, jq[2] if k == 2 else 0.0])
-        for k in range(3)
-    ]
-    jac = [[cols[0][r], cols[1][r], cols[2][r]] for r in range(3)]
-    dqs = (float(dq[0]), float(dq[1]), float(dq[2]))
-    xdot = [jac[r][0] * dqs[0] + jac[r][1] * dqs[1] + jac[r][2] * dqs[2] for r in range(3)]
+    # J = Jx^-1 diag(jq), with Jx^-1 from the adjugate of the rows n_i
+    (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = n
+    c11, c12, c13 = a22 * a33 - a23 * a32, a23 * a31 - a21 * a33, a21 * a32 - a22 * a31
+    det = a11 * c11 + a12 * c12 + a13 * c13
+    if abs(det) < SINGULAR_TOL * ll**3:
+        raise SingularityError(q, "parallel", abs(det) / ll**3)
+    inv = (
+        (c11 / det, (a13 * a32 - a12 * a33) / det, (a12 * a23 - a13 * a22) / det),
+        (c12 / det, (a11 * a33 - a13 * a31) / det, (a13 * a21 - a11 * a23) / det),
+        (c13 / det, (a12 * a31 - a11 * a32) / det, (a11 * a22 - a12 * a21) / det),
+    )
+    j1, j2, j3 = jq
+    jac = [[r[0] * j1, r[1] * j2, r[2] * j3] for r in inv]
+    dq1, dq2, dq3 = float(dq[0]), float(dq[1]), float(dq[2])
+    dqs = (dq1, dq2, dq3)
+    xd0 = jac[0][0] * dq1 + jac[0][1] * dq2 + jac[0][2] * dq3
+    xd1 = jac[1][0] * dq1 + jac[1][1] * dq2 + jac[1][2] * dq3
+    xd2 = jac[2][0] * dq1 + jac[2][1] * dq2 + jac[2][2] * dq3
     rhs = []
     for k in range(3):
-        dn = [xdot[r] - da[k][r] * dqs[k] for r in range(3)]
-        djq = (dn[0] * da[k][0] + dn[1] * da[k][1] + dn[2] * da[k][2]) + (
-            n[k][0] * dda[k][0] + n[k][1] * dda[k][1] + n[k][2] * dda[k][2]
-        ) * dqs[k]
+        dak, ddak, nk, dqk = da[k], dda[k], n[k], dqs[k]
+        dn0, dn1, dn2 = xd0 - dak[0] * dqk, xd1 - dak[1] * dqk, xd2 - dak[2] * dqk
+        djq = dn0 * dak[0] + dn1 * dak[1] + dn2 * dak[2]
+        djq += (nk[0] * ddak[0] + nk[1] * ddak[1] + nk[2] * ddak[2]) * dqk
         # row k of (dJq dq - dJx J dq) = djq_k dq_k - dn_k . Xdot
-        rhs.append(djq * dqs[k] - (dn[0] * xdot[0] + dn[1] * xdot[1] + dn[2] * xdot[2]))
-    djdq = _solve3(n, rhs)
+        rhs.append(djq * dqk - (dn0 * xd0 + dn1 * xd1 + dn2 * xd2))
+    r0, r1, r2 = rhs
+    djdq = [row[0] * r0 + row[1] * r1 + row[2] * r2 for row in inv]
     return jac, djdq, x
 
 

@@ -144,26 +144,36 @@ class PaperModel:
         return np.linalg.solve(mm, rhs[:, :, None])[:, :, 0]
 
     def _forward_one(self, q: Array, dq: Array, tau: Array, m_t: float) -> Array:
-        """Forward dynamics of one state on Python floats (:func:`kinematics.terms_one`)."""
+        """Forward dynamics of one state (see :meth:`forward_floats`) as an array."""
+        return np.array(self.forward_floats(q, dq, tau, m_t))
+
+    def forward_floats(self, q, dq, tau, m_t: float) -> list[float]:  # noqa: ANN001
+        """ddq for one state on Python floats (:func:`kinematics.terms_one`): the
+        simplified plant's hot loop, where numpy's per-call cost exceeds the arithmetic.
+        ``q``, ``dq``, ``tau``: sequences of three finite floats; ``m_t``: platform mass [kg]."""
         p = self.params
         jac, djdq, _ = kin.terms_one(q, dq, p)
         g = p.g
+        (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = jac
+        cols = ((j00, j10, j20), (j01, j11, j21), (j02, j12, j22))
+        d0, d1, d2 = djdq
+        iaa, mra_g = p.I_aa, p.m_ra * g
         mm = [
             [
-                (p.I_aa if r == c else 0.0)
-                + m_t * (jac[0][r] * jac[0][c] + jac[1][r] * jac[1][c] + jac[2][r] * jac[2][c])
+                (iaa if r == c else 0.0)
+                + m_t
+                * (cols[r][0] * cols[c][0] + cols[r][1] * cols[c][1] + cols[r][2] * cols[c][2])
                 for c in range(3)
             ]
             for r in range(3)
         ]
         rhs = [
-            float(tau[r])
-            - m_t * (jac[0][r] * djdq[0] + jac[1][r] * djdq[1] + jac[2][r] * djdq[2])
-            - m_t * g * jac[2][r]
-            + p.m_ra * g * math.cos(float(q[r]))
+            tau[r]
+            - m_t * (cols[r][0] * d0 + cols[r][1] * d1 + cols[r][2] * d2 + g * cols[r][2])
+            + mra_g * math.cos(q[r])
             for r in range(3)
         ]
-        return np.array(kin._solve3(mm, rhs))
+        return kin._solve3(mm, rhs)
 
     def kinetic_energy(self, q: ArrayLike, dq: ArrayLike, payload: float = 0.0) -> Array:
         """0.5 dq^T M dq [J]."""

@@ -558,6 +558,9 @@ class SimplifiedPlant:
             raise InvalidParameterError("torque_limit", torque_limit, "must be > 0 [N m] or None")
         self.torque_limit = torque_limit
         self.friction = friction if friction is not None and friction.active else None
+        if self.friction is not None:
+            self._viscous = _vec3(self.friction.viscous, "friction.viscous")
+            self._coulomb = _vec3(self.friction.coulomb, "friction.coulomb")
         self.encoder = encoder
         self.payload: Payload | None = None
         self._m_t = self.params.m_t
@@ -584,41 +587,53 @@ class SimplifiedPlant:
         self.payload = payload
         self._m_t = self.params.m_t + (0.0 if payload is None else payload.mass)
 
-    def _accel(self, q: Array, dq: Array, tau: Array) -> Array:
+    def _accel(self, q: list[float], dq: list[float], tau: list[float]) -> list[float]:
         if self.friction is not None:
             fr = self.friction
-            tau = (
-                tau
-                - _vec3(fr.viscous, "viscous") * dq
-                - _vec3(fr.coulomb, "coulomb") * np.tanh(dq / fr.smoothing)
-            )
-        return self.model._forward_one(q, dq, tau, self._m_t)
+            tau = [
+                tau[k]
+                - float(self._viscous[k]) * dq[k]
+                - float(self._coulomb[k]) * math.tanh(dq[k] / fr.smoothing)
+                for k in range(3)
+            ]
+        return self.model.forward_floats(q, dq, tau, self._m_t)
 
     def step(self, tau: ArrayLike) -> None:
+        """Advance by dt with tau [N m] held; RK4 or semi-implicit Euler on Python floats."""
         t = _check_tau(tau, self.time)
         if self.torque_limit is not None:
             t = np.clip(t, -self.torque_limit, self.torque_limit)
         self.last_tau = t
-        dt, q, dq = self.dt, self.q, self.dq
+        dt = self.dt
+        tl = [float(t[0]), float(t[1]), float(t[2])]
+        q = [float(self.q[0]), float(self.q[1]), float(self.q[2])]
+        dq = [float(self.dq[0]), float(self.dq[1]), float(self.dq[2])]
+        acc = self._accel
         try:
             if self.integrator == "semi-implicit":
-                dq = dq + dt * self._accel(q, dq, t)
-                q = q + dt * dq
+                a = acc(q, dq, tl)
+                dq_new = [dq[k] + dt * a[k] for k in range(3)]
+                q_new = [q[k] + dt * dq_new[k] for k in range(3)]
             else:
                 h = 0.5 * dt
-                k1 = self._accel(q, dq, t)
-                k2 = self._accel(q + h * dq, dq + h * k1, t)
-                k3 = self._accel(q + h * (dq + h * k1), dq + h * k2, t)
-                k4 = self._accel(q + dt * (dq + h * k2), dq + dt * k3, t)
-                q = q + dt * dq + (dt * dt / 6.0) * (k1 + k2 + k3)
-                dq = dq + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        except ArithmeticError as exc:
+                k1 = acc(q, dq, tl)
+                v2 = [dq[k] + h * k1[k] for k in range(3)]
+                k2 = acc([q[k] + h * dq[k] for k in range(3)], v2, tl)
+                v3 = [dq[k] + h * k2[k] for k in range(3)]
+                k3 = acc([q[k] + h * v2[k] for k in range(3)], v3, tl)
+                v4 = [dq[k] + dt * k3[k] for k in range(3)]
+                k4 = acc([q[k] + dt * v3[k] for k in range(3)], v4, tl)
+                c = dt * dt / 6.0
+                q_new = [q[k] + dt * dq[k] + c * (k1[k] + k2[k] + k3[k]) for k in range(3)]
+                dq_new = [
+                    dq[k] + (dt / 6.0) * (k1[k] + 2.0 * k2[k] + 2.0 * k3[k] + k4[k])
+                    for k in range(3)
+                ]
+        except (ArithmeticError, ValueError) as exc:
             raise SimulationDivergedError(self.time, self.q, self.dq, str(exc)) from exc
-        except ValueError as exc:
-            raise SimulationDivergedError(self.time, self.q, self.dq, str(exc)) from exc
-        if not (np.isfinite(q).all() and np.isfinite(dq).all()):
+        if not all(math.isfinite(v) for v in q_new + dq_new):
             raise SimulationDivergedError(self.time, self.q, self.dq, "state is not finite")
-        self.q, self.dq = q, dq
+        self.q, self.dq = np.array(q_new), np.array(dq_new)
         self.time += dt
 
     def advance(self, tau: ArrayLike, duration: float) -> None:
