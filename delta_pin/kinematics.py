@@ -62,16 +62,31 @@ SINGULAR_TOL = 1e-7
 Array = NDArray[np.float64]
 
 
+_PAPER = DeltaParameters.paper()  # immutable: the default robot, validated once
+
+
 def _params(params: DeltaParameters | None) -> DeltaParameters:
-    return DeltaParameters.paper() if params is None else params
+    return _PAPER if params is None else params
 
 
-def chain_axes() -> tuple[Array, Array]:
-    """Radial unit vectors u_i and tangent unit vectors v_i = z x u_i, each (3, 3), row i."""
+def _make_axes() -> tuple[Array, Array]:
     c, s = np.cos(AZIMUTHS), np.sin(AZIMUTHS)
     u = np.stack([c, s, np.zeros(3)], axis=1)
     v = np.stack([-s, c, np.zeros(3)], axis=1)
+    u.flags.writeable = False
+    v.flags.writeable = False
     return u, v
+
+
+_AXES = _make_axes()
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
+
+
+def chain_axes() -> tuple[Array, Array]:
+    """Radial unit vectors u_i and tangent unit vectors v_i = z x u_i, each (3, 3), row i
+    (read-only arrays)."""
+    return _AXES
 
 
 def _as_batch(value: ArrayLike, name: str) -> tuple[Array, bool]:
@@ -211,6 +226,8 @@ def forward_kinematics(q: ArrayLike, params: DeltaParameters | None = None) -> A
     """
     p = _params(params)
     qb, single = _as_batch(q, "q")
+    if single:  # the lean float path: same mathematics, no batch overhead
+        return np.array(terms_one(qb[0], _ZERO3, p, with_jacobian=False)[2])
     u, _ = chain_axes()
     centres = elbow_positions(qb, p) - p.Rp * u[None]  # (N, 3, 3)
     c1, c2, c3 = centres[:, 0], centres[:, 1], centres[:, 2]
@@ -318,6 +335,10 @@ def jacobian(
     ``x`` (the platform position for these q) skips the FK when already known.
     """
     p = _params(params)
+    if x is None:
+        qb, single = _as_batch(q, "q")
+        if single:  # the lean float path (same checks, same thresholds)
+            return np.array(terms_one(qb[0], _ZERO3, p)[0])
     _, _, jx, jq, _, single = _jacobian_parts(q, p, x)
     jac = np.linalg.solve(jx, jq[:, :, None] * np.eye(3)[None])
     return _out(jac, single)
@@ -466,6 +487,8 @@ def terms_one(
     i = ex[0] * d13[0] + ex[1] * d13[1] + ex[2] * d13[2]
     ey = (d13[0] - i * ex[0], d13[1] - i * ex[1], d13[2] - i * ex[2])
     j = math.sqrt(ey[0] ** 2 + ey[1] ** 2 + ey[2] ** 2)
+    if j < 1e-12:
+        raise AssemblyError(q, "the three sphere centres are collinear")
     ey = (ey[0] / j, ey[1] / j, ey[2] / j)
     ez = (
         ex[1] * ey[2] - ex[2] * ey[1],
