@@ -96,6 +96,8 @@ ROOT = "delta"
 DESIRED_COLOR = 0x2CA02C
 ACTUAL_COLOR = 0xD62728
 PAYLOAD_COLOR = 0x8C5A2B
+#: Longest polyline sent to the browser (longer paths are decimated).
+MAX_PATH_POINTS = 5000
 #: Density used to size the payload box from its mass [kg/m^3].
 PAYLOAD_DENSITY = 1000.0
 #: Payload drawn when no mass is known [kg].
@@ -934,6 +936,7 @@ class _Scene:
     def draw_path(self, name: str, points: Array, color: int, linewidth: float) -> None:
         if len(points) < 2:
             points = np.vstack([points, points])
+        points = _decimate(points, MAX_PATH_POINTS)
         line = mg.Line(
             mg.PointsGeometry(np.ascontiguousarray(points.T, dtype=np.float32)),
             mg.LineBasicMaterial(color=int(color), linewidth=float(linewidth)),
@@ -1015,6 +1018,14 @@ class _Scene:
         anim, n = self.animation(times, qs, payload, fps)
         self.vis.set_animation(anim, play=play, repetitions=1)
         return n
+
+
+def _decimate(points: Array, limit: int) -> Array:
+    """At most ``limit`` points of a polyline, evenly spaced in index, ends kept."""
+    if len(points) <= limit:
+        return points
+    idx = np.unique(np.linspace(0, len(points) - 1, limit).round().astype(np.intp))
+    return points[idx]
 
 
 def _frame_times(times: Array, fps: float) -> Array:

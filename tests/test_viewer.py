@@ -225,6 +225,14 @@ def test_export_needs_no_server_and_draws_both_paths(dm: DeltaModel, tmp_path: P
     assert not list(tmp_path.glob(".a.html.*"))  # no temporary file left
 
 
+def test_long_paths_are_decimated(dm: DeltaModel, tmp_path: Path) -> None:
+    run = _pick_and_place(dm, duration=0.2, rate=50.0)
+    s = np.linspace(0.0, 1.0, 200_000)
+    long_path = np.column_stack([0.1 * np.cos(6 * s), 0.1 * np.sin(6 * s), -0.7 + 0 * s])
+    out = export_html(tmp_path / "long.html", run["t"], run["q"], long_path, model=dm)
+    assert out.stat().st_size < 1_500_000  # 200k points would be 3.2 MB more
+
+
 def test_export_validates_its_inputs(dm: DeltaModel, tmp_path: Path) -> None:
     run = _pick_and_place(dm, duration=0.2, rate=50.0)
     t, q = run["t"], run["q"]
