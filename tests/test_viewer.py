@@ -615,10 +615,13 @@ def test_screenshot_helper_writes_a_png(chromium: br.HeadlessChromium, tmp_path:
 @pytest.mark.browser
 def test_readme_screenshot_script(tmp_path: Path) -> None:
     _require_browser()
+    script = Path(__file__).resolve().parent.parent / "scripts" / "screenshot.py"
+    if not script.is_file():
+        pytest.skip("scripts/screenshot.py is not in this tree (installed package)")
     # A separate process: Playwright allows one browser session per thread.
     out = tmp_path / "robot.png"
     done = subprocess.run(
-        [sys.executable, str(REPO / "scripts" / "screenshot.py"), "--out", str(out)],
+        [sys.executable, str(script), "--out", str(out)],
         capture_output=True,
         text=True,
         timeout=120,
