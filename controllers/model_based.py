@@ -1,0 +1,140 @@
+"""Model-based baselines: PD plus gravity compensation, and computed torque.
+
+Both need the joint-space dynamics of Eq. 12, M(q) ddq + C(q, dq) dq + G(q) = tau,
+from any :class:`~controllers.base.DynamicsModel` (e.g. ``delta_pin.PaperModel``).
+They are the classical answers to the PD's static error that the paper names in
+Section IV ("unless the gravity vector is known and it can be include[d] into
+the controller"), against which the model-free network of Eq. 13 can be judged.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .base import Array, Controller, DynamicsModel, check_model, gain_vector, real_number
+from .pd import KD_PAPER, KP_PAPER
+
+__all__ = ["PDGravity", "ComputedTorque", "CT_BANDWIDTH_DEFAULT"]
+
+#: Default bandwidth of the computed-torque error dynamics [rad/s].
+CT_BANDWIDTH_DEFAULT = 40.0
+
+
+def _payload(value: Any) -> float:
+    return real_number("payload", value, low=0.0)
+
+
+class PDGravity(Controller):
+    """tau = Kp e + Kd de + G(q): a PD with the model's gravity torque added.
+
+    With an exact G the static error at rest vanishes (G is what holds the robot
+    still); the tracking error during motion remains that of a PD.
+
+    Args:
+        model: any :class:`DynamicsModel`; only its ``gravity`` is used.
+        kp: proportional gain [N m/rad], scalar or 3 values. Default 1045 (Table III).
+        kd: derivative gain [N m s/rad], scalar or 3 values. Default 63 (Table III).
+        payload: the mass the model assumes on the platform [kg], >= 0. Default 0.
+
+    ``terms`` = {"feedback": Kp e + Kd de, "model": G(q)}.
+    """
+
+    name = "pd-gravity"
+    term_names = ("feedback", "model")
+
+    def __init__(
+        self,
+        model: DynamicsModel,
+        kp: Any = KP_PAPER,
+        kd: Any = KD_PAPER,
+        payload: float = 0.0,
+    ) -> None:
+        self.model: DynamicsModel = check_model(model)
+        self.kp: Array = gain_vector("kp", kp)
+        self.kd: Array = gain_vector("kd", kd)
+        self.payload: float = _payload(payload)
+        super().__init__()
+
+    def step(
+        self,
+        t: float,
+        q: Array,
+        dq: Array,
+        q_d: Array,
+        dq_d: Array,
+        ddq_d: Array,
+    ) -> Array:
+        """tau = Kp e + Kd de + G(q) [N m], shape (3,) (Eqs. 12-13 with sigma_hat = G)."""
+        feedback = self.kp * (q_d - q) + self.kd * (dq_d - dq)
+        gravity = self.model.gravity(q, self.payload)
+        self._terms = {"feedback": feedback, "model": gravity}
+        return feedback + gravity
+
+    def _describe(self) -> str:
+        return (
+            f"model={type(self.model).__name__}, kp={self.kp.tolist()}, "
+            f"kd={self.kd.tolist()}, payload={self.payload}"
+        )
+
+
+class ComputedTorque(Controller):
+    """tau = M(q) (ddq_d + Kp e + Kd de) + C(q, dq) dq + G(q) (inverse dynamics, Eq. 12).
+
+    With an exact model the closed loop is the linear, decoupled error dynamics
+    ddot e + Kd de + Kp e = 0, so the gains here are NOT the torque gains of the
+    PD: they are in [1/s^2] and [1/s] (the mass matrix turns them into torques).
+
+    Args:
+        model: any :class:`DynamicsModel`.
+        kp: [1/s^2], scalar or 3 values. Default omega^2 = 1600 with
+            omega = :data:`CT_BANDWIDTH_DEFAULT` = 40 rad/s.
+        kd: [1/s], scalar or 3 values. Default 2 omega = 80: critically damped
+            (a double pole at -40 rad/s, an error decaying as (1 + 40 t) e^{-40 t},
+            time constant 25 ms). 40 rad/s is about twice the bandwidth of the
+            slow pole of Table III's PD on the Delta (Kp / Kd = 16.6 rad/s), far
+            below the 1 kHz control rate (6283 rad/s) and the fast PD pole
+            (Kd / M ~ 10^3 rad/s), so the comparison with the PD is fair and
+            the discrete-time loop behaves like the continuous one.
+        payload: the mass the model assumes on the platform [kg], >= 0. Default 0.
+
+    ``terms`` = {"feedback": M(q) (Kp e + Kd de), "model": M(q) ddq_d + C dq + G}.
+    """
+
+    name = "computed-torque"
+    term_names = ("feedback", "model")
+
+    def __init__(
+        self,
+        model: DynamicsModel,
+        kp: Any = CT_BANDWIDTH_DEFAULT**2,
+        kd: Any = 2.0 * CT_BANDWIDTH_DEFAULT,
+        payload: float = 0.0,
+    ) -> None:
+        self.model: DynamicsModel = check_model(model)
+        self.kp: Array = gain_vector("kp", kp)
+        self.kd: Array = gain_vector("kd", kd)
+        self.payload: float = _payload(payload)
+        super().__init__()
+
+    def step(
+        self,
+        t: float,
+        q: Array,
+        dq: Array,
+        q_d: Array,
+        dq_d: Array,
+        ddq_d: Array,
+    ) -> Array:
+        """tau = M (ddq_d + Kp e + Kd de) + C dq + G [N m], shape (3,)."""
+        m = self.model.mass_matrix(q, self.payload)
+        feedback = m @ (self.kp * (q_d - q) + self.kd * (dq_d - dq))
+        model = m @ ddq_d + self.model.coriolis_matrix(q, dq, self.payload) @ dq
+        model += self.model.gravity(q, self.payload)
+        self._terms = {"feedback": feedback, "model": model}
+        return feedback + model
+
+    def _describe(self) -> str:
+        return (
+            f"model={type(self.model).__name__}, kp={self.kp.tolist()}, "
+            f"kd={self.kd.tolist()}, payload={self.payload}"
+        )
