@@ -177,10 +177,321 @@ def _run_compare_models(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_reproduce(sub: argparse._SubParsersAction) -> Runner:
+    p = sub.add_parser(
+        "reproduce",
+        help="the paper's Tables IV-V and Figs. 4-9: PD vs PD + BSNN, scenarios 1-2, both plants",
+        description=(
+            "Run scenarios 1 (no payload) and 2 (1 kg from pick to place) with PD and PD + BSNN "
+            "on the simplified plant (the paper's model, as the paper did) and on the full "
+            "closed-loop plant, along the default pick-and-place cycle at 1 kHz. Prints Tables "
+            "IV and V beside the paper's numbers (one pair per plant), the steady-state error "
+            "at the end of every rest and the acceptance checks; writes results.json, "
+            "tables.md, runs/<name>.json|csv|npz and the figures fig4-fig9 (PNG) into --out. "
+            "A progress bar goes to stderr. About 20-30 s on two cores."
+        ),
+    )
+    p.add_argument(
+        "--out", type=Path, default=Path("results"), help="output folder (default: results)"
+    )
+    p.add_argument(
+        "--plants",
+        nargs="+",
+        choices=("simplified", "full"),
+        default=["simplified", "full"],
+        help="plants to run: simplified (the paper's Eq. 12) and/or full (closed-loop "
+        "multibody); default both",
+    )
+    p.add_argument(
+        "--scenarios",
+        nargs="+",
+        type=int,
+        choices=(1, 2),
+        default=[1, 2],
+        help="1: no payload; 2: 1 kg carried from pick to place (default: both)",
+    )
+    p.add_argument(
+        "--controllers",
+        nargs="+",
+        default=["pd", "pd-bsnn"],
+        metavar="NAME",
+        help="controllers (pd, pd-bsnn, pid, pd-gravity, computed-torque); improvements are "
+        "over pd (default: pd pd-bsnn)",
+    )
+    p.add_argument(
+        "--quick",
+        action="store_true",
+        help="the simplified plant only and no figures (a check in a few seconds)",
+    )
+    p.add_argument(
+        "--trajectory",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="another cycle (TOML or JSON, see delta_pin.trajectory) instead of the default",
+    )
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument(
+        "--control-rate",
+        type=float,
+        default=1000.0,
+        metavar="HZ",
+        help="controller rate [Hz] (default 1000, the paper's 1 ms period)",
+    )
+    p.add_argument(
+        "--mass-model",
+        choices=("distributed", "lumped"),
+        default="distributed",
+        help="the full plant's rods: with their own inertia (distributed, default) or the "
+        "paper's lumped masses",
+    )
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="exit with status 3 when an acceptance check on the simplified plant fails",
+    )
+    p.add_argument(
+        "--study",
+        action="store_true",
+        help="also run the study (BSNN orders 1-4, both training signals, PID, PD + gravity, "
+        "computed torque; both plants and scenarios; several minutes) and write study.md",
+    )
+    return _run_reproduce
+
+
+def _rate_to_dt(rate: float) -> float:
+    import math
+
+    from .errors import InvalidParameterError
+
+    if not (math.isfinite(rate) and rate > 0.0):
+        raise InvalidParameterError("--control-rate", rate, "a finite rate > 0 [Hz]")
+    return 1.0 / rate
+
+
+def _run_reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import reproduce, study
+    from .trajectory import load_cycle
+
+    plants = ["simplified"] if args.quick else args.plants
+    traj = load_cycle(args.trajectory) if args.trajectory is not None else None
+    rep = reproduce(
+        args.out,
+        plants=plants,
+        scenarios=args.scenarios,
+        controllers=args.controllers,
+        progress=not args.no_progress,
+        figures=not (args.no_figures or args.quick),
+        control_dt=_rate_to_dt(args.control_rate),
+        mass_model=args.mass_model,
+        trajectory=traj,
+    )
+    if args.study:
+        study(
+            args.out,
+            plants=plants,
+            scenarios=args.scenarios,
+            progress=not args.no_progress,
+            control_dt=_rate_to_dt(args.control_rate),
+            mass_model=args.mass_model,
+            trajectory=traj,
+        )
+    if args.check and not rep.passed:
+        return 3
+    return 0
+
+
+def _add_simulate(sub: argparse._SubParsersAction) -> Runner:
+    p = sub.add_parser(
+        "simulate",
+        help="run one closed-loop case (any controller, plant, scenario or trajectory)",
+        description=(
+            "Simulate one controller on one plant along the default pick-and-place cycle (or "
+            "--trajectory FILE) in scenario 1 or 2, and print its metrics: RMSE_C [cm] "
+            "(Eq. 19), RMSE_J [deg] (Eq. 20), maximum errors, torque RMS, the steady-state "
+            "error at the end of each rest and the settling time after each move. With --out, "
+            "also write <name>.json (metrics, configuration), <name>.csv (time series) and "
+            "<name>.npz (for the Meshcat playback)."
+        ),
+    )
+    p.add_argument(
+        "--controller",
+        default="pd-bsnn",
+        metavar="NAME",
+        help="pd, pd-bsnn (default), pid, pd-gravity or computed-torque (the model-based ones "
+        "use the paper's simplified model, Eq. 12, without the payload)",
+    )
+    p.add_argument(
+        "--plant",
+        choices=("simplified", "full"),
+        default="simplified",
+        help="simplified: the paper's model (default); full: the closed-loop multibody plant",
+    )
+    p.add_argument(
+        "--scenario",
+        type=int,
+        choices=(1, 2),
+        default=1,
+        help="1: no payload (default); 2: a payload carried from pick to place",
+    )
+    p.add_argument(
+        "--trajectory", type=Path, default=None, metavar="FILE", help="cycle file (TOML or JSON)"
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="simulated time [s] (default: the cycle's; after it the end point is held)",
+    )
+    p.add_argument(
+        "--control-rate",
+        type=float,
+        default=1000.0,
+        metavar="HZ",
+        help="controller rate [Hz], zero-order hold on the plant (default 1000)",
+    )
+    p.add_argument(
+        "--plant-dt",
+        type=float,
+        default=None,
+        metavar="S",
+        help="plant integration step [s]; must divide the control period (default: the "
+        "largest step <= 1 ms that does)",
+    )
+    p.add_argument(
+        "--integrator",
+        choices=("rk4", "semi-implicit"),
+        default="rk4",
+        help="plant integrator (default rk4)",
+    )
+    p.add_argument(
+        "--mass-model",
+        choices=("distributed", "lumped"),
+        default="distributed",
+        help="full plant only: rods with their inertia (default) or the paper's lumped masses",
+    )
+    p.add_argument(
+        "--payload-mass",
+        type=float,
+        default=None,
+        metavar="KG",
+        help="scenario 2's payload mass [kg] (default 1, a 6 cm cube under the platform)",
+    )
+    g = p.add_argument_group("controller options (an option the controller lacks is an error)")
+    g.add_argument("--kp", type=float, default=None, help="proportional gain [N m/rad]")
+    g.add_argument("--kd", type=float, default=None, help="derivative gain [N m s/rad]")
+    g.add_argument(
+        "--order", type=int, default=None, metavar="K", help="pd-bsnn: B-spline order 1-4"
+    )
+    g.add_argument(
+        "--training",
+        choices=("error", "feedback"),
+        default=None,
+        help="pd-bsnn: the training signal of Eq. 16: the tracking error (scaled by Kp) or "
+        "the PD torque (feedback-error learning)",
+    )
+    g.add_argument("--gamma", type=float, default=None, help="pd-bsnn: learning rate, 0-2")
+    g.add_argument(
+        "--input-scale",
+        type=float,
+        default=None,
+        metavar="X",
+        help="pd-bsnn: network input = X * e, e in [rad] [1/rad]",
+    )
+    g.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="any other keyword of the controller's class (VALUE read as JSON, else as text); "
+        "repeatable",
+    )
+    p.add_argument("--out", type=Path, default=None, metavar="DIR", help="write the run files here")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return _run_simulate
+
+
+def _controller_options(args: argparse.Namespace) -> dict[str, object]:
+    from .errors import InvalidParameterError
+
+    opts: dict[str, object] = {}
+    for name in ("kp", "kd", "order", "training", "gamma", "input_scale"):
+        value = getattr(args, name)
+        if value is not None:
+            opts[name] = value
+    for item in args.option:
+        key, sep, raw = item.partition("=")
+        if not sep or not key.strip():
+            raise InvalidParameterError("--option", item, "NAME=VALUE")
+        try:
+            opts[key.strip()] = json.loads(raw)
+        except json.JSONDecodeError:
+            opts[key.strip()] = raw
+    return opts
+
+
+def _run_simulate(args: argparse.Namespace) -> int:
+    from .errors import InvalidParameterError
+    from .plant import Payload
+    from .simulation import SCENARIO_2_PAYLOAD, get_scenario, simulate
+
+    scenario = get_scenario(args.scenario)
+    if args.payload_mass is not None:
+        if args.scenario != 2:
+            raise InvalidParameterError("--payload-mass", args.payload_mass, "needs --scenario 2")
+        # The same 6 cm cube hanging under the platform, with another mass.
+        com = SCENARIO_2_PAYLOAD.com
+        payload = Payload.box(args.payload_mass, (0.06, 0.06, 0.06), com)
+        scenario = scenario.with_payload(payload)
+    bars: list = []  # the progress bar, made at the first report (after the set-up)
+
+    def progress(done: int, total: int) -> None:
+        if not bars:
+            from tqdm import tqdm
+
+            bars.append(
+                tqdm(total=total, unit="step", unit_scale=True, file=sys.stderr, dynamic_ncols=True)
+            )
+            bars.append(0)
+        bars[0].update(done - bars[1])
+        bars[1] = done
+
+    try:
+        res = simulate(
+            args.controller,
+            args.plant,
+            scenario,
+            args.trajectory,
+            control_dt=_rate_to_dt(args.control_rate),
+            plant_dt=args.plant_dt,
+            integrator=args.integrator,
+            mass_model=args.mass_model,
+            duration=args.duration,
+            controller_options=_controller_options(args),
+            progress=None if args.no_progress else progress,
+        )
+    finally:
+        if bars:
+            bars[0].close()
+    if args.json:
+        print(res.to_json())
+    else:
+        print(res.summary())
+    if args.out is not None:
+        for path in res.save(args.out).values():
+            print(f"wrote {path}", file=sys.stderr if args.json else sys.stdout)
+    return 0
+
+
 _COMMANDS: tuple[Callable[[argparse._SubParsersAction], Runner], ...] = (
     _add_urdf,
     _add_kinematics,
     _add_compare_models,
+    _add_reproduce,
+    _add_simulate,
 )
 
 
