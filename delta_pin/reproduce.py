@@ -214,9 +214,13 @@ def format_table(rows: Sequence[Mapping[str, Any]], title: str, markdown: bool =
 
 def _render(title: str, head: list[str], body: list[list[str]], markdown: bool) -> str:
     if markdown:
-        lines = [f"**{title}**", "", "| " + " | ".join(head) + " |"]
+
+        def cells(row: list[str]) -> str:  # a "|" inside a cell must be escaped
+            return "| " + " | ".join(c.replace("|", "\\|") for c in row) + " |"
+
+        lines = [f"**{title}**", "", cells(head)]
         lines.append("|" + "|".join(":---" if i == 0 else "---:" for i in range(len(head))) + "|")
-        lines += ["| " + " | ".join(row) + " |" for row in body]
+        lines += [cells(row) for row in body]
         return "\n".join(lines) + "\n"
     widths = [max(len(h), *(len(row[i]) for row in body)) for i, h in enumerate(head)]
     fmt = "  ".join(f"{{:<{w}}}" if i == 0 else f"{{:>{w}}}" for i, w in enumerate(widths))

@@ -94,6 +94,12 @@ def test_report_prints_tables_beside_the_paper(rep: Reproduction) -> None:
     assert "Total wall time" in text
     assert "| Controller |" in rep.markdown
     assert rep.markdown == (rep.out_dir / "tables.md").read_text()
+    # every Markdown table row has as many cells as its header ("|" in a cell is escaped)
+    for block in rep.markdown.split("\n\n"):
+        rows = [line for line in block.splitlines() if line.startswith("|")]
+        if rows:
+            counts = {line.replace("\\|", "").count("|") for line in rows}
+            assert len(counts) == 1, block
 
 
 @pytest.mark.slow
