@@ -231,6 +231,11 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> Runner:
         help="another cycle (TOML or JSON, see delta_pin.trajectory) instead of the default",
     )
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument(
+        "--no-html",
+        action="store_true",
+        help="skip runs/<name>.html, the self-contained Meshcat animation of each run",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument(
         "--control-rate",
@@ -283,6 +288,7 @@ def _run_reproduce(args: argparse.Namespace) -> int:
         controllers=args.controllers,
         progress=not args.no_progress,
         figures=not (args.no_figures or args.quick),
+        html=not (args.no_html or args.quick),
         control_dt=_rate_to_dt(args.control_rate),
         mass_model=args.mass_model,
         trajectory=traj,
@@ -486,12 +492,60 @@ def _run_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_play(sub: argparse._SubParsersAction) -> Runner:
+    p = sub.add_parser(
+        "play",
+        help="replay a saved run (.npz from reproduce or simulate --out) live in Meshcat",
+        description=(
+            "Start a Meshcat server on loopback, print its address, wait for a browser to "
+            "connect, then replay the run's motion (robot, payload, desired and actual paths) "
+            "at --speed times real time. Ctrl-C stops it; the server never outlives the command."
+        ),
+    )
+    p.add_argument(
+        "result", type=Path, help="a run's .npz file (e.g. results/runs/full-s2-pd-bsnn.npz)"
+    )
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed (1: real time)")
+    p.add_argument("--host", default="127.0.0.1", help="address the page is served on (loopback)")
+    p.add_argument("--port", type=int, default=None, help="web port (default: the first free)")
+    p.add_argument("--open", action="store_true", help="open the page in the default browser")
+    p.add_argument("--no-wait", action="store_true", help="play without waiting for a browser")
+    p.add_argument("--repeat", type=int, default=1, help="play it this many times")
+    p.add_argument(
+        "--html", type=Path, default=None, metavar="FILE",
+        help="instead of playing, write the run as a self-contained HTML animation",
+    )  # fmt: skip
+    return _run_play
+
+
+def _run_play(args: argparse.Namespace) -> int:
+    from .viewer import export_file, play_file
+
+    if args.html is not None:
+        print(export_file(args.result, args.html))
+        return 0
+    play_file(
+        args.result,
+        speed=args.speed,
+        host=args.host,
+        port=args.port,
+        open=args.open,
+        wait_for_browser=0.0 if args.no_wait else None,
+        repeat=args.repeat,
+        on_ready=lambda url: print(
+            f"Meshcat: {url} (waiting for a browser; Ctrl-C to stop)", flush=True
+        ),
+    )
+    return 0
+
+
 _COMMANDS: tuple[Callable[[argparse._SubParsersAction], Runner], ...] = (
     _add_urdf,
     _add_kinematics,
     _add_compare_models,
     _add_reproduce,
     _add_simulate,
+    _add_play,
 )
 
 

@@ -9,7 +9,6 @@ gravity torques G(q). Summaries give max, RMS and relative differences.
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -19,6 +18,7 @@ from numpy.typing import NDArray
 
 from . import kinematics as kin
 from .errors import InvalidParameterError, ModelFileError
+from .files import atomic_write, write_text_atomic
 from .model import MASS_MODELS, MassModel
 from .paper_model import PaperModel
 from .parameters import DeltaParameters
@@ -162,10 +162,9 @@ def plot_comparison(cmp: ModelComparison, path: str | Path) -> Path:
     axes[1, 1].scatter(z, grel, s=6, color="C3")
     axes[1, 1].set(xlabel="platform z [m]", ylabel="max |G_full - G_paper| [N m]", title="Gravity")
     out = Path(path)
-    tmp = out.with_name(out.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
+    with atomic_write(out, "wb") as fh:
+        fig.savefig(fh, dpi=110, format="png")
     plt.close(fig)
-    os.replace(tmp, out)
     return out
 
 
@@ -177,8 +176,6 @@ def write_comparison(cmp: ModelComparison, out_dir: str | Path) -> dict[str, Pat
     except OSError as exc:
         raise ModelFileError(out, f"cannot create the folder: {exc}") from exc
     js = out / f"compare_models_{cmp.mass_model}.json"
-    tmp = js.with_name(js.name + ".tmp")
-    tmp.write_text(json.dumps(cmp.to_dict(), indent=2))
-    os.replace(tmp, js)
+    write_text_atomic(js, json.dumps(cmp.to_dict(), indent=2))
     png = plot_comparison(cmp, out / f"compare_models_{cmp.mass_model}.png")
     return {"json": js, "png": png}

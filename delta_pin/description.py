@@ -49,6 +49,7 @@ import yaml
 from numpy.typing import NDArray
 
 from .errors import ModelFileError
+from .files import write_text_atomic
 from .kinematics import AZIMUTHS
 from .parameters import DeltaParameters
 
@@ -483,25 +484,15 @@ def write_description(
     texts = {"delta.urdf": urdf_string(p), "delta.yaml": closures_yaml(p)}
     paths: dict[str, Path] = {}
     for fname, text in texts.items():
-        paths[fname] = _atomic_write(out / fname, text)
+        paths[fname] = write_text_atomic(out / fname, text)
     model = DeltaModel.from_files(paths["delta.urdf"], paths["delta.yaml"], params=p, srdf=None)
     configs = {}
     for pose_name, x in named_poses(p).items():
         q = model.assemble_from_position(x)
         configs[pose_name] = model.joint_values(q)
     srdf = srdf_string(configs, p, srdf_disabled_pairs(model))
-    paths["delta.srdf"] = _atomic_write(out / "delta.srdf", srdf)
+    paths["delta.srdf"] = write_text_atomic(out / "delta.srdf", srdf)
     return paths
-
-
-def _atomic_write(path: Path, text: str) -> Path:
-    tmp = path.with_name(path.name + ".tmp")
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        tmp.replace(path)
-    except OSError as exc:
-        raise ModelFileError(path, f"cannot write: {exc}") from exc
-    return path
 
 
 def _fmt(value: float) -> str:

@@ -84,6 +84,7 @@ from .description import (
     rod_hang_angle,
 )
 from .errors import ModelFileError
+from .files import write_text_atomic
 from .kinematics import AZIMUTHS
 from .parameters import DeltaParameters
 
@@ -355,16 +356,7 @@ def mjcf_string(params: DeltaParameters | None = None) -> str:
 def write_mjcf(path: str | Path, params: DeltaParameters | None = None) -> Path:
     """Write :func:`mjcf_string` to ``path`` (a temporary name, then renamed, so an
     interrupted run leaves no half-written file). Returns the path."""
-    out = Path(path)
-    text = mjcf_string(params)
-    tmp = out.with_name(out.name + ".tmp")
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text(text, encoding="utf-8")
-        tmp.replace(out)
-    except OSError as exc:
-        raise ModelFileError(out, f"cannot write: {exc}") from exc
-    return out
+    return write_text_atomic(path, mjcf_string(params))
 
 
 # ----------------------------------------------------------------- reading it back

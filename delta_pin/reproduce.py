@@ -473,6 +473,23 @@ def _run_case(
     )
 
 
+def _export_html(res: RunResult, path: Path) -> Path:
+    """The run as an offline Meshcat animation (30 frames per second)."""
+    from .viewer import export_html
+
+    arrays = res.replay_arrays()
+    return export_html(
+        path,
+        arrays["t"],
+        arrays["q"],
+        arrays["x_desired"],
+        arrays["x"],
+        arrays["payload"],
+        30.0,
+        payload_mass=float(arrays["payload_mass"]) if "payload_mass" in arrays else None,
+    )
+
+
 def reproduce(
     out_dir: str | Path,
     plants: Sequence[str] = PLANT_KINDS,
@@ -481,6 +498,7 @@ def reproduce(
     progress: bool = True,
     *,
     figures: bool = True,
+    html: bool = True,
     control_dt: float = DEFAULT_CONTROL_DT,
     mass_model: str = "distributed",
     trajectory: CartesianTrajectory | None = None,
@@ -498,6 +516,8 @@ def reproduce(
             are over "pd" when it is among them.
         progress: show a progress bar on stderr.
         figures: write the PNG figures.
+        html: write ``runs/<name>.html`` per run: a self-contained Meshcat animation
+            of the motion with the desired and actual paths (plays offline).
         control_dt: control period [s] (1 ms: 1 kHz).
         mass_model: the full plant's mass model ("distributed" or "lumped").
         trajectory: the cycle (default :func:`~delta_pin.trajectory.default_cycle`).
@@ -547,6 +567,8 @@ def reproduce(
             )  # fmt: skip
             results[(p, s, c)] = res
             files.extend(res.save(runs_dir).values())
+            if html:
+                files.append(_export_html(res, runs_dir / f"{name}.html"))
             run_times[name] = time.perf_counter() - t0
     finally:
         bar.close()

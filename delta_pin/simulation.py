@@ -34,23 +34,22 @@ holds the :class:`RunResult` recorded up to that time.
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import io
 import json
 import math
-import os
 import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import kinematics as kin
 from .errors import InvalidInputError, InvalidParameterError, SimulationDivergedError
+from .files import atomic_write
 from .metrics import Metrics, compute_metrics
 from .paper_model import PaperModel
 from .parameters import DeltaParameters
@@ -318,33 +317,6 @@ def run_name(plant: str, scenario: int | Scenario, controller: str) -> str:
     n = scenario.number if isinstance(scenario, Scenario) else int(scenario)
     stem = f"{plant}-s{n}-{controller}"
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in stem)
-
-
-# --------------------------------------------------------------------------------------
-# Atomic files
-
-
-@contextlib.contextmanager
-def atomic_write(path: str | Path, mode: str = "w") -> Iterator[IO[Any]]:
-    """Open a temporary file beside ``path`` for writing; rename it to ``path`` only
-    when the block ends without an exception (including KeyboardInterrupt), else
-    delete it. ``mode``: ``"w"`` (text, UTF-8, newline as written) or ``"wb"``."""
-    if mode not in ("w", "wb"):
-        raise InvalidParameterError("mode", mode, "'w' or 'wb'")
-    final = Path(path)
-    final.parent.mkdir(parents=True, exist_ok=True)
-    tmp = final.with_name(f".{final.name}.{os.getpid()}.tmp")
-    fh: IO[Any] = open(tmp, "wb") if mode == "wb" else open(tmp, "w", encoding="utf-8", newline="")
-    try:
-        with fh:
-            yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, final)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
 
 
 def _json_ready(value: Any) -> Any:

@@ -52,6 +52,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import DeltaError, InvalidInputError, InvalidParameterError, ViewerError
+from .files import write_text_atomic
 from .model import DeltaModel
 
 try:
@@ -1612,17 +1613,7 @@ def _titled(html: str, title: str) -> str:
 def _write_atomic(path: Path, text: str) -> None:
     if not path.parent.is_dir():
         raise InvalidParameterError("path", str(path), "its folder must exist")
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    write_text_atomic(path, text)
 
 
 def export_file(
