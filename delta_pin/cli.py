@@ -95,7 +95,13 @@ def _add_kinematics(sub: argparse._SubParsersAction) -> Runner:
     g.add_argument(
         "--q", type=float, nargs=3, metavar=("Q1", "Q2", "Q3"), help="motor angles [rad]"
     )
-    p.add_argument("--param", action="append", default=[], metavar="NAME=VALUE")
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override one DeltaParameters field [SI units] (repeatable)",
+    )
     return _run_kinematics
 
 

@@ -1,0 +1,48 @@
+"""The command line: every command documents itself; simulate -> play --html round trip."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from delta_pin.cli import build_parser, main
+
+
+def test_every_command_has_help_for_every_option(capsys: pytest.CaptureFixture[str]) -> None:
+    parser, runners = build_parser()
+    assert {"urdf", "kinematics", "compare-models", "reproduce", "simulate", "play"} <= set(runners)
+    for name in runners:
+        with pytest.raises(SystemExit) as info:
+            main([name, "--help"])
+        assert info.value.code == 0
+        text = capsys.readouterr().out
+        sub = parser._subparsers._group_actions[0].choices[name]  # type: ignore[union-attr]
+        for action in sub._actions:
+            if action.option_strings and action.dest != "help":
+                assert action.help, f"{name} {action.option_strings} has no help"
+                assert action.option_strings[-1] in text
+
+
+def test_simulate_then_play_html(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code = main(
+        ["simulate", "--controller", "pd", "--plant", "full", "--duration", "0.5",
+         "--out", str(tmp_path), "--no-progress"]
+    )  # fmt: skip
+    assert code == 0
+    (npz,) = tmp_path.glob("*.npz")
+    html = tmp_path / "run.html"
+    assert main(["play", str(npz), "--html", str(html)]) == 0
+    text = html.read_text()
+    assert "<html" in text.lower() and 0 < html.stat().st_size < 5_000_000
+    assert (html.stat().st_mode & 0o044) == 0o044  # readable by others, not a 0600 temp file
+
+
+def test_errors_are_reported_not_raised(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["play", str(tmp_path / "missing.npz"), "--html", str(tmp_path / "x.html")]) == 1
+    err = capsys.readouterr().err
+    assert "missing.npz" in err and "error" in err
+    assert main(["kinematics", "--x", "3", "0", "-0.5"]) == 1
+    assert "out of reach" in capsys.readouterr().err
+    assert main(["simulate", "--controller", "nope", "--duration", "0.1", "--no-progress"]) == 1
+    assert "pd-bsnn" in capsys.readouterr().err
