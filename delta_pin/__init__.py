@@ -26,6 +26,8 @@ from .model import DeltaModel, model_dir, model_files
 from .paper_model import PaperModel
 from .parameters import GRAVITY, DeltaParameters
 from .plant import Encoder, Friction, FullPlant, Payload, Plant, SimplifiedPlant
+from .reproduce import reproduce, study
+from .simulation import SCENARIOS, RunResult, Scenario, make_plant, run_closed_loop, simulate
 from .trajectory import (
     CartesianTrajectory,
     CycleFormatError,
@@ -39,6 +41,15 @@ from .trajectory import (
 )
 
 __version__ = "0.1.0"
+
+
+def __getattr__(name: str) -> object:
+    """The viewer is imported on first use: meshcat is heavy and only the viewer needs it."""
+    if name in ("DeltaViewer", "export_html"):
+        from . import viewer
+
+        return getattr(viewer, name)
+    raise AttributeError(f"module 'delta_pin' has no attribute {name!r}")
 
 __all__ = [
     "__version__",
@@ -71,6 +82,16 @@ __all__ = [
     "compute_metrics",
     "ModelComparison",
     "compare_models",
+    "SCENARIOS",
+    "Scenario",
+    "RunResult",
+    "make_plant",
+    "run_closed_loop",
+    "simulate",
+    "reproduce",
+    "study",
+    "DeltaViewer",
+    "export_html",
     "AssemblyError",
     "ClosureViolationError",
     "ControllerConfigError",
