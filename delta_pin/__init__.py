@@ -51,6 +51,7 @@ def __getattr__(name: str) -> object:
         return getattr(viewer, name)
     raise AttributeError(f"module 'delta_pin' has no attribute {name!r}")
 
+
 __all__ = [
     "__version__",
     "kinematics",
