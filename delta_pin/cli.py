@@ -374,9 +374,10 @@ def _add_simulate(sub: argparse._SubParsersAction) -> Runner:
     )
     p.add_argument(
         "--integrator",
-        choices=("rk4", "semi-implicit"),
+        choices=("rk4", "midpoint", "semi-implicit"),
         default="rk4",
-        help="plant integrator (default rk4)",
+        help="plant integrator: rk4 (default, 4 dynamics calls a step), midpoint (2) or "
+        "semi-implicit Euler (1)",
     )
     p.add_argument(
         "--mass-model",

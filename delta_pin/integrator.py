@@ -20,8 +20,9 @@ from .errors import InvalidParameterError
 __all__ = ["ConstrainedIntegrator", "INTEGRATORS", "default_baumgarte"]
 
 Array = NDArray[np.float64]
-Integrator = Literal["semi-implicit", "rk4"]
-INTEGRATORS: tuple[str, ...] = ("semi-implicit", "rk4")
+Integrator = Literal["semi-implicit", "midpoint", "rk4"]
+INTEGRATORS: tuple[str, ...] = ("semi-implicit", "midpoint", "rk4")
+_EVALUATIONS = {"semi-implicit": 1, "midpoint": 2, "rk4": 4}
 
 
 def default_baumgarte(dt: float) -> tuple[float, float]:
@@ -41,8 +42,9 @@ class ConstrainedIntegrator:
         constraints: ``RigidConstraintModel`` s (any sequence); empty: plain ``aba``.
             They are copied and given the Baumgarte gains.
         dt: step [s].
-        integrator: ``"rk4"`` (classical fourth order on (q, v)) or
-            ``"semi-implicit"`` (symplectic Euler: v += dt a, q = q (+) dt v).
+        integrator: ``"rk4"`` (classical fourth order on (q, v), 4 dynamics calls a
+            step), ``"midpoint"`` (explicit midpoint, second order, 2 calls) or
+            ``"semi-implicit"`` (symplectic Euler: v += dt a, q = q (+) dt v; 1 call).
         baumgarte: (Kp, Kd) closure stabilisation gains, default :func:`default_baumgarte`.
         proximal: (accuracy, mu, max_iter) of ``pin.ProximalSettings``.
 
@@ -98,8 +100,8 @@ class ConstrainedIntegrator:
 
     @property
     def evaluations_per_step(self) -> int:
-        """Dynamics calls per step (1 or 4)."""
-        return 4 if self.integrator == "rk4" else 1
+        """Dynamics calls per step (1, 2 or 4)."""
+        return _EVALUATIONS[self.integrator]
 
     def acceleration(self, q: Array, v: Array, tau: Array) -> Array:
         """Joint accelerations; a view into Pinocchio's data (copy it to keep it)."""
@@ -132,12 +134,19 @@ class ConstrainedIntegrator:
         each stage (velocity-dependent friction); else ``tau`` is used.
         """
         dt = self.dt
+        if torque is None and self.euclidean and self.constrained:
+            return self._step_lean(q, v, tau)
         acc = self.acceleration
         f = (lambda qq, vv: tau) if torque is None else torque
         if self.integrator == "semi-implicit":
             v_new = v + dt * acc(q, v, f(q, v))
             return self._move(q, dt * v_new), v_new
         h = 0.5 * dt
+        if self.integrator == "midpoint":
+            k1 = acc(q, v, f(q, v))
+            q2, v2 = self._move(q, h * v), v + h * k1
+            k2 = acc(q2, v2, f(q2, v2))
+            return self._move(q, dt * v2), v + dt * k2
         k1 = acc(q, v, f(q, v)).copy()
         q2, v2 = self._move(q, h * v), v + h * k1
         k2 = acc(q2, v2, f(q2, v2)).copy()
@@ -147,4 +156,29 @@ class ConstrainedIntegrator:
         k4 = acc(q4, v4, f(q4, v4))
         q_new = self._move(q, (dt / 6.0) * (v + 2.0 * v2 + 2.0 * v3 + v4))
         v_new = v + (dt / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        return q_new, v_new
+
+    def _step_lean(self, q: Array, v: Array, tau: Array) -> tuple[Array, Array]:
+        """The same schemes for the common case (constant torque, q (+) dv = q + dv,
+        closures): direct calls, no per-stage closures. The hot path of the plant."""
+        dt, m, d = self.dt, self.model, self.data
+        cms, cds, prox = self.constraint_models, self.constraint_datas, self.proximal
+        cd = pin.constraintDynamics
+        if self.integrator == "semi-implicit":
+            v_new = v + dt * cd(m, d, q, v, tau, cms, cds, prox)
+            return q + dt * v_new, v_new
+        h = 0.5 * dt
+        if self.integrator == "midpoint":
+            v2 = v + h * cd(m, d, q, v, tau, cms, cds, prox)
+            k2 = cd(m, d, q + h * v, v2, tau, cms, cds, prox)
+            return q + dt * v2, v + dt * k2
+        k1 = cd(m, d, q, v, tau, cms, cds, prox).copy()
+        v2 = v + h * k1
+        k2 = cd(m, d, q + h * v, v2, tau, cms, cds, prox).copy()
+        v3 = v + h * k2
+        k3 = cd(m, d, q + h * v2, v3, tau, cms, cds, prox).copy()
+        v4 = v + dt * k3
+        k4 = cd(m, d, q + dt * v3, v4, tau, cms, cds, prox)
+        q_new = q + (dt / 6.0) * (v + 2.0 * (v2 + v3) + v4)
+        v_new = v + (dt / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
         return q_new, v_new

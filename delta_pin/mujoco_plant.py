@@ -173,6 +173,9 @@ class MujocoPlant:
         )
         self.payload: Payload | None = None
         self._warnings_seen = self._warning_counts()
+        members = self._mj.mjtWarning.__members__
+        # only the fatal counters are read each step (reading all of them cost ~11 us)
+        self._fatal = [(name, int(members[name])) for name in _FATAL_WARNINGS]
         self.reset(np.zeros(3))
 
     # ------------------------------------------------------------------ state
@@ -342,10 +345,14 @@ class MujocoPlant:
         d = self.data
         d.qfrc_applied[self._motor_v] = t
         self._mj.mj_step(self.model, d)
-        counts = self._warning_counts()
-        fresh = {k: v for k, v in counts.items() if v > self._warnings_seen.get(k, 0)}
-        self._warnings_seen = counts
-        bad = sorted(k for k in fresh if k in _FATAL_WARNINGS)
+        warning = d.warning
+        bad = [
+            name
+            for name, index in self._fatal
+            if warning[index].number > self._warnings_seen.get(name, 0)
+        ]
+        if bad:
+            self._warnings_seen = self._warning_counts()
         if bad or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             reason = f"MuJoCo warnings {bad}" if bad else "NaN or inf in the state"
             raise SimulationDivergedError(d.time, d.qpos, d.qvel, reason)

@@ -225,7 +225,9 @@ class FullPlant:
             ``"lumped"`` (the paper's assumptions).
         dt: integration step [s].
         integrator: ``"rk4"`` (default: four dynamics calls a step, fourth order;
-            measured closure drift 1e-11 m over a moving 5 s run at dt = 1 ms) or
+            measured closure drift 1e-11 m over a moving 5 s run at dt = 1 ms),
+            ``"midpoint"`` (two calls, second order: the fastest at a 1e-6 rad
+            accuracy, see benchmarks/bench_mujoco.py) or
             ``"semi-implicit"`` (symplectic Euler: one call a step, first order; its
             position update leaves the curved closure manifold by O(dt^2 v^2 / l) a
             step, 1e-7 m at 1 ms, which Baumgarte bounds but cannot remove).
@@ -369,8 +371,10 @@ class FullPlant:
         return self.encoder(q, dq)
 
     def platform_position(self) -> Array:
-        """Platform centre X [m] from the tree's forward kinematics."""
-        return self.delta.platform_pose(self.q).translation.copy()
+        """Platform centre X [m] from the tree's forward kinematics (its frame only)."""
+        m, d = self.model, self.data
+        pin.forwardKinematics(m, d, self.q)
+        return pin.updateFramePlacement(m, d, self.delta.platform_frame).translation.copy()
 
     def platform_pose(self) -> pin.SE3:
         return self.delta.platform_pose(self.q)
@@ -614,6 +618,13 @@ class SimplifiedPlant:
                 a = acc(q, dq, tl)
                 dq_new = [dq[k] + dt * a[k] for k in range(3)]
                 q_new = [q[k] + dt * dq_new[k] for k in range(3)]
+            elif self.integrator == "midpoint":
+                h = 0.5 * dt
+                k1 = acc(q, dq, tl)
+                v2 = [dq[k] + h * k1[k] for k in range(3)]
+                k2 = acc([q[k] + h * dq[k] for k in range(3)], v2, tl)
+                q_new = [q[k] + dt * v2[k] for k in range(3)]
+                dq_new = [dq[k] + dt * k2[k] for k in range(3)]
             else:
                 h = 0.5 * dt
                 k1 = acc(q, dq, tl)

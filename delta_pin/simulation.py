@@ -257,7 +257,7 @@ def make_plant(
     Args:
         kind: one of :data:`PLANT_KINDS`.
         dt: integration step [s].
-        integrator: ``"rk4"`` or ``"semi-implicit"``.
+        integrator: ``"rk4"``, ``"midpoint"`` or ``"semi-implicit"``.
         mass_model: the full plant's ``"distributed"`` (rods with their inertia) or
             ``"lumped"`` (the paper's assumptions); ignored by the simplified plant.
         params: the robot (``None``: the paper's).

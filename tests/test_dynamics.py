@@ -197,7 +197,7 @@ def test_convergence_order_of_both_integrators() -> None:
         return plant.actuated_position()
 
     reference = run(1.25e-4, "rk4")
-    for integrator, expected in (("rk4", 4.0), ("semi-implicit", 1.0)):
+    for integrator, expected in (("rk4", 4.0), ("midpoint", 2.0), ("semi-implicit", 1.0)):
         errors = [np.abs(run(dt, integrator) - reference).max() for dt in (4e-3, 2e-3, 1e-3)]
         orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
         assert orders.min() > expected - 0.5, (integrator, errors, orders)
@@ -270,3 +270,20 @@ def test_torque_limit_and_encoder() -> None:
     first = plant.measure()[0]
     plant.reset(kin.inverse_kinematics([0.0, 0.0, -0.6]))
     np.testing.assert_array_equal(plant.measure()[0], first)  # seeded: repeatable
+
+
+@pytest.mark.parametrize("integrator", ["rk4", "midpoint", "semi-implicit"])
+def test_lean_step_equals_the_generic_scheme(integrator: str) -> None:
+    """The plant's hot path (constant torque, direct calls) and the generic scheme (a
+    torque law evaluated at every stage) are the same mathematics for a held torque."""
+    q0 = kin.inverse_kinematics([0.05, -0.02, -0.66])
+    tau = PM.gravity(q0) + np.array([0.3, -0.2, 0.1])
+    lean = FullPlant(integrator=integrator)  # type: ignore[arg-type]
+    generic = FullPlant(integrator=integrator)  # type: ignore[arg-type]
+    lean.reset(q0, [0.2, 0.1, -0.3])
+    generic.reset(q0, [0.2, 0.1, -0.3])
+    for _ in range(50):
+        lean.step(tau)
+        generic.step_feedback(lambda q, dq: tau)
+    np.testing.assert_allclose(lean.q, generic.q, rtol=0, atol=1e-13)
+    np.testing.assert_allclose(lean.v, generic.v, rtol=0, atol=1e-11)

@@ -64,7 +64,7 @@ def test_unconstrained_rk4_equals_plain_pinocchio(pendulum: pin.Model) -> None:
 def test_rk4_is_fourth_order_and_euler_first(pendulum: pin.Model) -> None:
     q0, v0 = np.array([1.0, -0.5]), np.zeros(2)
     q_fine, _ = _reference_rk4(pendulum, q0, v0, 1e-4, 5000)
-    for method, expected in (("rk4", 4.0), ("semi-implicit", 1.0)):
+    for method, expected in (("rk4", 4.0), ("midpoint", 2.0), ("semi-implicit", 1.0)):
         errors = []
         for dt in (4e-3, 2e-3, 1e-3):
             integ = ConstrainedIntegrator(pendulum, dt=dt, integrator=method)  # type: ignore[arg-type]
