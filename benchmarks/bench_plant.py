@@ -1,8 +1,8 @@
 """Cost of the plants, as ratios measured in one run.
 
 - FullPlant.step (dynamics + integration) over a bare ``pin.constraintDynamics`` call on
-  the same model and state, for both integrators (RK4 makes four calls a step, so its
-  ratio is also given per call);
+  the same model and state, for each integrator (midpoint makes two calls a step and
+  RK4 four, so the ratio is also given per call);
 - PaperModel.forward_dynamics per call;
 - wall time of a 10 s run at 1 kHz (PD-held, RK4) on each plant.
 
@@ -52,7 +52,7 @@ def main() -> None:
     q_act = kin.inverse_kinematics([0.05, 0.02, -0.65])
     tau = PaperModel().gravity(q_act)
     print("FullPlant step cost against a bare pin.constraintDynamics call (same model, state):")
-    for integrator in ("semi-implicit", "rk4"):
+    for integrator in ("semi-implicit", "midpoint", "rk4"):
         measure(integrator, q_act, tau)
     pm = PaperModel()
     dq = np.array([0.3, -0.2, 0.1])
