@@ -109,6 +109,17 @@ def test_readme_snippet_closes_the_loops_verbatim(monkeypatch: pytest.MonkeyPatc
         assert np.linalg.norm(p1.translation - p2.translation) < 1e-12
 
 
+def test_readme_api_snippet_runs(monkeypatch: pytest.MonkeyPatch) -> None:
+    text = (ROOT / "README.md").read_text()
+    match = re.search(r"<!-- snippet: api -->\s*```python\n(.*?)```", text, re.DOTALL)
+    assert match, "README.md lost its api snippet"
+    monkeypatch.chdir(ROOT)
+    namespace: dict[str, object] = {}
+    exec(compile(match.group(1), "README.md", "exec"), namespace)  # noqa: S102
+    metrics = namespace["result"].metrics  # type: ignore[attr-defined]
+    assert 0.0 < metrics.rmse_joint_deg < 0.1
+
+
 def test_yourdfpy_agrees_with_pinocchio(dm: DeltaModel, points: np.ndarray) -> None:
     import yourdfpy
 
