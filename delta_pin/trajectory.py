@@ -577,8 +577,13 @@ class CartesianTrajectory:
 
     # -- sampling ------------------------------------------------------------------
 
+    #: Times within this of a segment boundary [s] belong to the later segment: the
+    #: boundaries are cumulative sums of durations (0.2 + 0.2 + 0.2 = 0.6000000000000001),
+    #: and a sample at k dt = 0.6 must not fall one sample short of the switch.
+    BOUNDARY_TOLERANCE = 1e-9
+
     def _segment_index(self, tb: Array) -> NDArray[np.intp]:
-        k = np.searchsorted(self._t1, tb, side="right")
+        k = np.searchsorted(self._t1, tb + self.BOUNDARY_TOLERANCE, side="right")
         return np.clip(k, 0, len(self.segments) - 1)
 
     def _blend(self, t: ArrayLike) -> tuple[Array, Array, Array, Array, Array, bool]:

@@ -668,3 +668,20 @@ def test_cycle_from_dict_direct() -> None:
     with pytest.raises(CycleFormatError) as info:
         cycle_from_dict({"start": [0, 0, -0.62], "segments": [{"type": "rest", "duration": 0}]})
     assert info.value.path is None and "segments[0].duration" in str(info.value)
+
+
+def test_segment_boundaries_are_not_shifted_by_rounding() -> None:
+    """0.2 + 0.2 + 0.2 s is 0.6000000000000001 in floats: the switch must still happen at
+    the sample t = 0.6 s, not one sample later."""
+    traj = CartesianTrajectory(
+        [0.0, 0.0, -0.62],
+        [
+            Move((0.0, 0.0, -0.65), 0.2),
+            Move((0.0, 0.0, -0.62), 0.2),
+            Rest(0.2),
+            Rest(0.3, payload=True),
+        ],
+    )
+    assert traj.payload_active(0.6) and not traj.payload_active(0.6 - 1e-6)
+    ref = traj.precompute(1e-3)
+    assert ref.t[int(np.argmax(ref.payload))] == pytest.approx(0.6)
