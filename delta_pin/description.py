@@ -175,22 +175,24 @@ def arm_inertia(params: DeltaParameters) -> NDArray[np.float64]:
     the tensor physical (they never act: the arm only turns about y).
     """
     iyy = params.I_arm - params.m_a * params.lc**2
-    ixx = params.m_a * (_ARM_W**2 + _ARM_H**2) / 12.0
+    ixx = params.m_a * (ARM_WIDTH**2 + ARM_HEIGHT**2) / 12.0
     izz = iyy
     ixx = min(ixx, iyy + izz)  # triangle inequality
     return np.diag([ixx, iyy, izz])
 
 
 def platform_inertia(mass: float, params: DeltaParameters) -> NDArray[np.float64]:
-    """A disc of radius Rp and thickness _PLATFORM_H about its centre [kg m^2]."""
-    r, h = params.Rp, _PLATFORM_H
+    """A disc of radius Rp and thickness PLATFORM_THICKNESS about its centre [kg m^2]."""
+    r, h = params.Rp, PLATFORM_THICKNESS
     ixx = mass * (3.0 * r * r + h * h) / 12.0
     return np.diag([ixx, ixx, 0.5 * mass * r * r])
 
 
-_ARM_W, _ARM_H = 0.03, 0.02  # drawn arm cross-section [m]
-_PLATFORM_H = 0.01  # drawn platform thickness [m]
-_BASE_H = 0.012  # drawn base thickness [m]
+#: Drawn sizes [m] (shared by the URDF and the MJCF): the arm's cross-section, the
+#: platform's and the base's thickness.
+ARM_WIDTH, ARM_HEIGHT = 0.03, 0.02
+PLATFORM_THICKNESS = 0.01  # drawn platform thickness [m]
+BASE_THICKNESS = 0.012  # drawn base thickness [m]
 
 
 def build_urdf(params: DeltaParameters | None = None, name: str = "delta"):
@@ -245,7 +247,10 @@ def build_urdf(params: DeltaParameters | None = None, name: str = "delta"):
 
     base_r = p.Rb + 0.03
     bv, bc = shape(
-        n.base, geom_cyl(base_r, _BASE_H), _transform((0, 0, 0.5 * _BASE_H + 0.02)), grey
+        n.base,
+        geom_cyl(base_r, BASE_THICKNESS),
+        _transform((0, 0, 0.5 * BASE_THICKNESS + 0.02)),
+        grey,
     )
     links.append(yd.Link(name=n.base, visuals=[bv], collisions=[bc]))
 
@@ -266,7 +271,9 @@ def build_urdf(params: DeltaParameters | None = None, name: str = "delta"):
                 _VELOCITY,
             )
         )
-        av, ac = shape(arm, geom_box((p.L, _ARM_W, _ARM_H)), _transform((0.5 * p.L, 0, 0)), blue)
+        av, ac = shape(
+            arm, geom_box((p.L, ARM_WIDTH, ARM_HEIGHT)), _transform((0.5 * p.L, 0, 0)), blue
+        )
         ev = yd.Visual(
             name=f"{arm}_elbow_visual",
             origin=_transform((p.L, 0, 0), np.array([[1, 0, 0], [0, 0, -1], [0, 1, 0]], float)),
@@ -361,7 +368,9 @@ def build_urdf(params: DeltaParameters | None = None, name: str = "delta"):
             joints.append(revolute(jname, parent, child, origin, axis, -math.pi, math.pi))
         if child != n.platform:
             links.append(yd.Link(name=child))
-    pv, pc = shape(n.platform, geom_cyl(p.Rp + 0.012, _PLATFORM_H), _transform((0, 0, 0)), orange)
+    pv, pc = shape(
+        n.platform, geom_cyl(p.Rp + 0.012, PLATFORM_THICKNESS), _transform((0, 0, 0)), orange
+    )
     tool = yd.Visual(
         name=f"{n.platform}_tool_visual",
         origin=_transform((0, 0, -0.025)),

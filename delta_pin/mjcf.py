@@ -71,13 +71,13 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .description import (
-    _ARM_H,
-    _ARM_W,
-    _BASE_H,
-    _PLATFORM_H,
+    ARM_HEIGHT,
+    ARM_WIDTH,
+    BASE_THICKNESS,
     CHAINS,
     NAMES,
     PLATFORM_JOINTS,
+    PLATFORM_THICKNESS,
     SIDES,
     arm_inertia,
     platform_inertia,
@@ -197,8 +197,8 @@ def build_mjcf(params: DeltaParameters | None = None, name: str = "delta") -> ET
         "geom",
         name=f"{n.base}_visual",
         type="cylinder",
-        size=_vec((p.Rb + 0.03, 0.5 * _BASE_H)),
-        pos=_vec((0.0, 0.0, 0.5 * _BASE_H + 0.02)),
+        size=_vec((p.Rb + 0.03, 0.5 * BASE_THICKNESS)),
+        pos=_vec((0.0, 0.0, 0.5 * BASE_THICKNESS + 0.02)),
         material="grey",
     )
 
@@ -223,7 +223,7 @@ def build_mjcf(params: DeltaParameters | None = None, name: str = "delta") -> ET
             "geom",
             name=f"{n.arm(i)}_visual",
             type="box",
-            size=_vec((0.5 * p.L, 0.5 * _ARM_W, 0.5 * _ARM_H)),
+            size=_vec((0.5 * p.L, 0.5 * ARM_WIDTH, 0.5 * ARM_HEIGHT)),
             pos=_vec((0.5 * p.L, 0.0, 0.0)),
             material="blue",
         )
@@ -296,7 +296,7 @@ def build_mjcf(params: DeltaParameters | None = None, name: str = "delta") -> ET
         "geom",
         name=f"{n.platform}_visual",
         type="cylinder",
-        size=_vec((p.Rp + 0.012, 0.5 * _PLATFORM_H)),
+        size=_vec((p.Rp + 0.012, 0.5 * PLATFORM_THICKNESS)),
         material="orange",
     )
     sub(
