@@ -13,6 +13,7 @@ from .errors import (
     InvalidParameterError,
     ModelFileError,
     OptionalDependencyError,
+    RunFileError,
     SimulationDivergedError,
     SingularityError,
     TrajectoryError,
@@ -106,5 +107,6 @@ __all__ = [
     "TrajectoryError",
     "UnreachablePoseError",
     "ViewerError",
+    "RunFileError",
     "WorkspaceViolationError",
 ]

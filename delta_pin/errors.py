@@ -7,6 +7,7 @@ Errors raised by Pinocchio, MuJoCo or the viewer are wrapped in one of these
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -25,6 +26,7 @@ __all__ = [
     "WorkspaceViolationError",
     "ControllerConfigError",
     "ViewerError",
+    "RunFileError",
     "OptionalDependencyError",
 ]
 
@@ -221,6 +223,25 @@ class ControllerConfigError(DeltaError, ValueError):
 
 class ViewerError(DeltaError, RuntimeError):
     """The Meshcat viewer could not start or talk to its server."""
+
+
+class RunFileError(InvalidInputError):
+    """A saved run (``.npz``) is missing, unreadable, or lacks a valid array.
+
+    Attributes:
+        path: the file.
+        key: the offending array (``None`` when the file itself is the problem).
+        name, value, valid: as for :class:`~delta_pin.errors.InvalidInputError`.
+    """
+
+    def __init__(self, path: Any, key: str | None, reason: str) -> None:
+        self.path = Path(path)
+        self.key = key
+        self.name = key or "path"
+        self.value = str(path)
+        self.valid = reason
+        where = f" (array '{key}')" if key else ""
+        DeltaError.__init__(self, f"{self.path}{where}: {reason}")
 
 
 class OptionalDependencyError(DeltaError, ImportError):

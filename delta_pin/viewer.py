@@ -51,7 +51,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import DeltaError, InvalidInputError, InvalidParameterError, ViewerError
+from .errors import InvalidInputError, InvalidParameterError, RunFileError, ViewerError
 from .files import write_text_atomic
 from .model import DeltaModel
 
@@ -630,25 +630,6 @@ def _check_port(port: int | None) -> int | None:
 
 # ---------------------------------------------------------------------------
 # saved runs
-
-
-class RunFileError(InvalidInputError):
-    """A saved run (``.npz``) is missing, unreadable, or lacks a valid array.
-
-    Attributes:
-        path: the file.
-        key: the offending array (``None`` when the file itself is the problem).
-        name, value, valid: as for :class:`~delta_pin.errors.InvalidInputError`.
-    """
-
-    def __init__(self, path: str | os.PathLike[str], key: str | None, reason: str) -> None:
-        self.path = Path(path)
-        self.key = key
-        self.name = key or "path"
-        self.value = str(path)
-        self.valid = reason
-        where = f" (array '{key}')" if key else ""
-        DeltaError.__init__(self, f"{self.path}{where}: {reason}")
 
 
 @dataclass
