@@ -71,15 +71,20 @@ class ConstrainedIntegrator:
         self.model = model
         self.data = model.createData()
         gains = default_baumgarte(self.dt) if baumgarte is None else baumgarte
-        kp, kd = (float(g) for g in gains)
+        try:
+            kp, kd = (float(g) for g in gains)
+        except (TypeError, ValueError) as exc:
+            raise InvalidParameterError("baumgarte", baumgarte, "two gains (Kp, Kd) >= 0") from exc
         if not (math.isfinite(kp) and math.isfinite(kd) and kp >= 0.0 and kd >= 0.0):
             raise InvalidParameterError("baumgarte", baumgarte, "two finite gains >= 0")
         self.baumgarte = (kp, kd)
-        acc, mu, iters = proximal
-        if not (acc > 0.0 and mu >= 0.0 and int(iters) >= 1):
-            raise InvalidParameterError(
-                "proximal", proximal, "accuracy > 0, mu >= 0, max_iter >= 1"
-            )
+        valid = "(accuracy > 0, mu >= 0, max_iter >= 1)"
+        try:
+            acc, mu, iters = (float(proximal[0]), float(proximal[1]), int(proximal[2]))
+        except (TypeError, ValueError, IndexError) as exc:
+            raise InvalidParameterError("proximal", proximal, valid) from exc
+        if len(proximal) != 3 or not (acc > 0.0 and mu >= 0.0 and iters >= 1):
+            raise InvalidParameterError("proximal", proximal, valid)
         self.proximal = pin.ProximalSettings(float(acc), float(mu), int(iters))
         self.constraint_models = pin.StdVec_RigidConstraintModel()
         for cm in constraints:  # type: ignore[attr-defined]

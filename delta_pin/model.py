@@ -289,12 +289,24 @@ class DeltaModel:
     def assemble(self, q_act: ArrayLike) -> Array:
         """The full closed configuration (21 joints) for actuated angles q_act [rad].
 
+        The angles must lie in the arms' range [q_min, q_max] and in the robot's
+        working mode (elbows out, platform below), else :class:`InvalidInputError`.
         Closed form: FK gives the platform X; each rod's universal joint then
         points it along (P_i - A_i) / l; the platform joints hold X - X0 and
         identity orientation. Residual of every closure <= 1e-12 m.
         """
         qa = _as3(q_act, "q_act")
-        x = kin.forward_kinematics_one(qa, self.params)
+        p = self.params
+        if not ((qa >= p.q_min - 1e-9) & (qa <= p.q_max + 1e-9)).all():
+            raise InvalidInputError(
+                "q_act", q_act, f"the arms' range is [{p.q_min:.6g}, {p.q_max:.6g}] rad"
+            )
+        x = kin.forward_kinematics_one(qa, p)
+        if np.abs(kin.inverse_kinematics(x, p) - qa).max() > 1e-8:
+            raise InvalidInputError(
+                "q_act", q_act, "these angles put an elbow on its inward branch (the IK "
+                "of their platform position differs): not the robot's working mode",
+            )  # fmt: skip
         return self._assemble(qa, x)
 
     def assemble_from_position(self, x: ArrayLike) -> Array:

@@ -55,6 +55,8 @@ class PaperModel:
     # ----------------------------------------------------------- helpers
 
     def _mass(self, payload: float) -> float:
+        if isinstance(payload, bool) or not isinstance(payload, (int, float, np.floating)):
+            raise InvalidParameterError("payload", payload, "a finite mass >= 0 [kg]")
         if not np.isfinite(payload) or payload < 0.0:
             raise InvalidParameterError("payload", payload, "must be a finite mass >= 0 [kg]")
         return self.params.m_t + float(payload)

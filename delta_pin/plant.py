@@ -46,7 +46,10 @@ Array = NDArray[np.float64]
 
 
 def _vec3(value: ArrayLike, name: str) -> Array:
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidParameterError(name, value, "a number or three numbers") from exc
     if arr.shape == ():
         arr = np.full(3, float(arr))
     if arr.shape != (3,):
@@ -121,12 +124,8 @@ class Friction:
             arr = _vec3(getattr(self, name), f"friction.{name}")
             if (arr < 0.0).any():
                 raise InvalidParameterError(f"friction.{name}", getattr(self, name), "must be >= 0")
-        if not self.smoothing > 0.0:
-            raise InvalidParameterError("friction.smoothing", self.smoothing, "must be > 0 [rad/s]")
-        if not self.passive_viscous >= 0.0:
-            raise InvalidParameterError(
-                "friction.passive_viscous", self.passive_viscous, "must be >= 0"
-            )
+        _positive_or_none("friction.smoothing", self.smoothing, "rad/s")
+        _non_negative("friction.passive_viscous", self.passive_viscous, "N m s/rad")
 
     @property
     def active(self) -> bool:
@@ -154,11 +153,9 @@ class Encoder:
     _rng: np.random.Generator = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        if self.resolution is not None and not self.resolution > 0.0:
-            raise InvalidParameterError("encoder.resolution", self.resolution, "must be > 0 [rad]")
-        for name in ("noise", "velocity_noise"):
-            if not getattr(self, name) >= 0.0:
-                raise InvalidParameterError(f"encoder.{name}", getattr(self, name), "must be >= 0")
+        _positive_or_none("encoder.resolution", self.resolution, "rad")
+        _non_negative("encoder.noise", self.noise, "rad")
+        _non_negative("encoder.velocity_noise", self.velocity_noise, "rad/s")
         self.reset()
 
     def reset(self) -> None:
@@ -197,10 +194,40 @@ class Plant(Protocol):
     def set_payload(self, payload: Payload | None) -> None: ...
 
 
+def _positive_or_none(name: str, value: object, unit: str) -> float | None:
+    """A finite number > 0, or None; :class:`InvalidParameterError` naming it otherwise."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0.0:
+        raise InvalidParameterError(name, value, f"a finite number > 0 [{unit}] or None")
+    if not math.isfinite(value):
+        raise InvalidParameterError(name, value, f"a finite number > 0 [{unit}] or None")
+    return float(value)
+
+
+def _non_negative(name: str, value: object, unit: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0.0:
+        raise InvalidParameterError(name, value, f"a finite number >= 0 [{unit}]")
+    if not math.isfinite(value):
+        raise InvalidParameterError(name, value, f"a finite number >= 0 [{unit}]")
+    return float(value)
+
+
 def _check_dt(dt: float) -> float:
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0.0):
         raise InvalidParameterError("dt", dt, "must be a finite step > 0 [s]")
     return float(dt)
+
+
+def _as_motor(value: ArrayLike, name: str, unit: str) -> Array:
+    """Three finite numbers (one per motor), or :class:`InvalidInputError` naming them."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(name, value, f"three finite numbers [{unit}]") from exc
+    if arr.shape != (3,) or not np.isfinite(arr).all():
+        raise InvalidInputError(name, value, f"three finite numbers [{unit}]")
+    return arr
 
 
 def _check_tau(tau: ArrayLike, time: float) -> Array:
@@ -291,14 +318,16 @@ class FullPlant:
         if not (isinstance(check_every, int) and check_every >= 1):
             raise InvalidParameterError("check_every", check_every, "an integer >= 1")
         self.check_every = check_every
-        self.divergence_residual = float(divergence_residual)
+        if divergence_residual is None:
+            raise InvalidParameterError("divergence_residual", None, "a finite number > 0 [m]")
+        self.divergence_residual = float(
+            _positive_or_none("divergence_residual", divergence_residual, "m")  # type: ignore[arg-type]
+        )
         self.friction = friction if friction is not None and friction.active else None
         if self.friction is not None:
             self._viscous = _vec3(self.friction.viscous, "friction.viscous")
             self._coulomb = _vec3(self.friction.coulomb, "friction.coulomb")
-        if torque_limit is not None and not torque_limit > 0.0:
-            raise InvalidParameterError("torque_limit", torque_limit, "must be > 0 [N m] or None")
-        self.torque_limit = torque_limit
+        self.torque_limit = _positive_or_none("torque_limit", torque_limit, "N m")
         self.encoder = encoder
         self._motor_v = model.motor_v
         self._motor_q = model.motor_q
@@ -502,7 +531,7 @@ class FullPlant:
         dm, m, d = self.delta, self.model, self.data
         q = dm.assemble(q_act)
         v = dm.assemble_velocity(q, dq_act)
-        dd = np.asarray(ddq_act, dtype=float)
+        dd = _as_motor(ddq_act, "ddq_act", "rad/s^2")
         jc = dm.closure_jacobian(q)
         drift = dm.closure_drift(q, v)
         a = np.zeros(m.nv)
@@ -558,9 +587,7 @@ class SimplifiedPlant:
         if integrator not in INTEGRATORS:
             raise InvalidParameterError("integrator", integrator, f"one of {INTEGRATORS}")
         self.integrator = integrator
-        if torque_limit is not None and not torque_limit > 0.0:
-            raise InvalidParameterError("torque_limit", torque_limit, "must be > 0 [N m] or None")
-        self.torque_limit = torque_limit
+        self.torque_limit = _positive_or_none("torque_limit", torque_limit, "N m")
         self.friction = friction if friction is not None and friction.active else None
         if self.friction is not None:
             self._viscous = _vec3(self.friction.viscous, "friction.viscous")
@@ -577,9 +604,19 @@ class SimplifiedPlant:
         q = np.asarray(q_act, dtype=float)
         if q.shape != (3,) or not np.isfinite(q).all():
             raise InvalidInputError("q_act", q_act, "three finite angles [rad]")
-        kin.forward_kinematics(q, self.params)  # raises if it does not assemble
+        p = self.params
+        if not ((q >= p.q_min - 1e-9) & (q <= p.q_max + 1e-9)).all():
+            raise InvalidInputError(
+                "q_act", q_act, f"the arms' range is [{p.q_min}, {p.q_max}] rad"
+            )
+        x = kin.forward_kinematics(q, p)  # raises if it does not assemble
+        if np.abs(kin.inverse_kinematics(x, p) - q).max() > 1e-8:
+            raise InvalidInputError("q_act", q_act, "not the robot's working mode (elbows out)")
+        dq = np.zeros(3) if dq_act is None else np.asarray(dq_act, dtype=float)
+        if dq.shape != (3,) or not np.isfinite(dq).all():
+            raise InvalidInputError("dq_act", dq_act, "three finite velocities [rad/s]")
         self.q = q.copy()
-        self.dq = np.zeros(3) if dq_act is None else np.asarray(dq_act, dtype=float).copy()
+        self.dq = dq.copy()
         self.time = float(time)
         if self.encoder is not None:
             self.encoder.reset()

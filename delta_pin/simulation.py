@@ -48,7 +48,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import kinematics as kin
-from .errors import InvalidInputError, InvalidParameterError, SimulationDivergedError
+from .errors import (
+    AssemblyError,
+    InvalidInputError,
+    InvalidParameterError,
+    SimulationDivergedError,
+    SingularityError,
+)
 from .files import atomic_write
 from .metrics import Metrics, compute_metrics
 from .paper_model import PaperModel
@@ -816,6 +822,15 @@ def run_closed_loop(
         part.failure = exc.reason
         exc.partial = part
         raise
+    except (SingularityError, AssemblyError) as exc:
+        # the state left the region where the kinematics (of the plant or of a
+        # controller's model) exist: a divergence too, and the run so far is kept
+        part = finish(j, c, time.perf_counter() - t0)
+        part.complete = False
+        part.failure = str(exc)
+        state = plant.actuated_position(), plant.actuated_velocity()
+        err = SimulationDivergedError(plant.time, state[0], state[1], str(exc), part)
+        raise err from exc
     wall = time.perf_counter() - t0
     if progress is not None:
         progress(n, n)

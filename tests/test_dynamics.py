@@ -287,3 +287,40 @@ def test_lean_step_equals_the_generic_scheme(integrator: str) -> None:
         generic.step_feedback(lambda q, dq: tau)
     np.testing.assert_allclose(lean.q, generic.q, rtol=0, atol=1e-13)
     np.testing.assert_allclose(lean.v, generic.v, rtol=0, atol=1e-11)
+
+
+_BAD_CONSTRUCTIONS = {
+    "friction.viscous": lambda: Friction(viscous="a"),
+    "friction.passive_viscous": lambda: Friction(passive_viscous="x"),
+    "encoder.noise": lambda: Encoder(noise="x"),
+    "torque_limit": lambda: FullPlant(torque_limit="x"),
+    "proximal": lambda: FullPlant(proximal=(1, 2)),
+    "baumgarte": lambda: FullPlant(baumgarte=(1,)),
+    "divergence_residual": lambda: FullPlant(divergence_residual="x"),
+    "payload": lambda: PM.gravity(np.zeros(3), payload="x"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(_BAD_CONSTRUCTIONS))
+def test_bad_settings_raise_typed_errors_naming_them(name: str) -> None:
+    with pytest.raises(InvalidParameterError) as info:
+        _BAD_CONSTRUCTIONS[name]()
+    assert info.value.name == name
+
+
+@pytest.mark.parametrize(
+    ("call", "name"),
+    [
+        (lambda: SimplifiedPlant().reset([0.3] * 3, [1.0, 2.0]), "dq_act"),
+        (lambda: SimplifiedPlant().reset([0.3] * 3, [np.nan, 0.0, 0.0]), "dq_act"),
+        (lambda: FullPlant().inverse_dynamics([0.3] * 3, [0.0] * 3, [np.nan, 0.0, 0.0]), "ddq_act"),
+        (lambda: FullPlant().inverse_dynamics([0.3] * 3, [0.0] * 3, [0.0, 0.0]), "ddq_act"),
+        (lambda: FullPlant().reset([3.0, 3.0, 3.0]), "q_act"),  # beyond the arms' range
+        (lambda: FullPlant().reset([-1.2] * 3), "q_act"),
+        (lambda: SimplifiedPlant().reset([3.0, 3.0, 3.0]), "q_act"),
+    ],
+)
+def test_bad_states_raise_typed_errors_naming_them(call, name: str) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(InvalidInputError) as info:
+        call()
+    assert info.value.name == name

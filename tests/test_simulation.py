@@ -463,3 +463,25 @@ def test_cli_simulate_summary_and_errors(capsys: pytest.CaptureFixture[str]) -> 
     assert main(["simulate", "--payload-mass", "2", "--no-progress"]) == 1  # needs scenario 2
     assert main(["simulate", "--plant-dt", "0.0003", "--no-progress"]) == 1
     assert "whole multiple" in capsys.readouterr().err
+
+
+class _ModelThatFails(ctl.PD):
+    """A controller whose model gives up after a while (as a model does near a singularity)."""
+
+    def step(self, t, q, dq, q_d, dq_d, ddq_d):  # type: ignore[no-untyped-def]
+        if t >= 0.05:
+            from delta_pin.errors import SingularityError
+
+            raise SingularityError(q, "parallel", 0.0)
+        return super().step(t, q, dq, q_d, dq_d, ddq_d)
+
+
+def test_an_error_of_the_controller_model_keeps_the_run_so_far() -> None:
+    from delta_pin.trajectory import default_cycle
+
+    with pytest.raises(SimulationDivergedError) as info:
+        run_closed_loop(SimplifiedPlant(), _ModelThatFails(), default_cycle(), 1)
+    err = info.value
+    assert err.partial is not None and 40 <= len(err.partial) <= 60
+    assert "parallel singularity" in err.reason
+    assert isinstance(err.__cause__, Exception)
