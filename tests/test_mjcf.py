@@ -10,6 +10,7 @@ rigid one along a PD-held pick-and-place.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 import xml.etree.ElementTree as ET
@@ -40,7 +41,10 @@ from delta_pin.mjcf import (
 from delta_pin.model import DeltaModel, model_files
 from delta_pin.parameters import DeltaParameters
 
-mujoco = pytest.importorskip("mujoco")
+if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
+    import mujoco  # in CI the cross-check must run, never skip
+else:
+    mujoco = pytest.importorskip("mujoco", reason="pip install mujoco (the test extra has it)")
 
 from delta_pin.mujoco_plant import MujocoPlant  # noqa: E402 - after the importorskip
 
@@ -133,6 +137,12 @@ def mj_model():
 
 
 # ------------------------------------------------------------------ the file
+
+
+@pytest.fixture(autouse=True)
+def _mujoco_log_out_of_the_tree(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """MuJoCo appends warnings to MUJOCO_LOG.TXT in the working directory: keep it in tmp."""
+    monkeypatch.chdir(tmp_path)
 
 
 def test_checked_in_mjcf_is_what_the_generator_writes() -> None:
@@ -517,3 +527,23 @@ def test_plant_without_mujoco_names_the_install(monkeypatch: pytest.MonkeyPatch)
     monkeypatch.setitem(sys.modules, "mujoco", None)
     with pytest.raises(OptionalDependencyError, match="delta-pin\\[mujoco\\]"):
         MujocoPlant()
+
+
+@pytest.mark.slow
+def test_mujoco_follows_pinocchio_over_the_whole_default_cycle() -> None:
+    """The same cross-check over the whole 9.8 s pick-and-place cycle of the paper's
+    scenario 1 (all its moves and rests), PD-held, RK4 at 0.1 ms on both sides."""
+    from delta_pin.plant import FullPlant
+    from delta_pin.trajectory import default_cycle
+
+    q_d = default_cycle().precompute(CYCLE_DT).q
+    mjp = MujocoPlant(dt=CYCLE_DT, integrator="RK4", solref=CYCLE_SOLREF, solimp=CYCLE_SOLIMP)
+    q_mj = _run_pd(mjp, q_d)
+    full = FullPlant(dt=CYCLE_DT, integrator="rk4", baumgarte=mjp.closure_baumgarte())
+    q_pin = _run_pd(full, q_d)
+    assert np.abs(q_mj - q_pin).max() < CROSS_TOL
+    assert mjp.warnings() == {}
+    # it followed the whole cycle: a lag during the moves (the PD has no velocity
+    # feed-forward), the gravity sag of about 1.4e-3 rad at the end
+    assert np.abs(q_pin[1:] - q_d).max() < 0.15
+    assert np.abs(q_pin[-1] - q_d[-1]).max() < 3e-3
