@@ -12,7 +12,7 @@ With J the Jacobian dX/dt = J dq/dt (the paper's "J_inv"), the joint-space model
     C = J^T M_p dJ/dt           (the paper's text drops the dJ/dt, a typo; Eq. 11 has it)
     G = m_t g J^T z_hat - m_ra g cos(q)                                (Eqs. 3, 7)
 
-Sign of G: with z up (DEVELOPERS.md) gravity is -g z_hat; the torque that holds the
+Sign of G: with z up (README, "Modelling choices") gravity is -g z_hat; the torque that holds the
 platform is -J^T (-m_t g z_hat). The paper writes T_Gp = -J^T M_p G with G = [0 0 g]^T
 and its own axis convention; the expression above is the same physics in ours
 (checked against the full plant's statics, tests/test_dynamics.py). The arm term

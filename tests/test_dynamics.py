@@ -56,7 +56,7 @@ def test_lumped_plant_forward_dynamics_equals_the_paper_model(
 ) -> None:
     q, dq, ddq = states
     tau = PM.inverse_dynamics(q, dq, ddq)
-    worst = max(_rel(lumped.forward_dynamics(q[k], dq[k], tau[k]), ddq[k]) for k in range(300))
+    worst = max(_rel(lumped.forward_dynamics(q[k], dq[k], tau[k]), ddq[k]) for k in range(len(q)))
     assert worst <= 1e-6
     # and the paper model's own forward dynamics inverts its inverse dynamics
     assert _rel(PM.forward_dynamics(q, dq, tau), ddq) <= 1e-9
@@ -92,7 +92,7 @@ def test_distributed_plant_differs_from_the_paper_in_inertia_only(
     g_diff = max(_rel(distributed.reduced_gravity(qq), PM.gravity(qq)) for qq in q[:100])
     assert g_diff <= 1e-9
     m_diff = max(_rel(distributed.reduced_mass_matrix(qq), PM.mass_matrix(qq)) for qq in q[:100])
-    assert 1e-3 < m_diff < 0.5
+    assert 0.10 < m_diff < 0.25  # the README's 13 to 21 %
     tau_diff = max(
         _rel(
             distributed.inverse_dynamics(q[k], dq[k], ddq[k])[0],

@@ -76,8 +76,10 @@ def test_rk4_is_fourth_order_and_euler_first(pendulum: pin.Model) -> None:
         assert min(order) > expected - 0.3, (method, errors, order)
 
 
-def test_a_pinned_pendulum_keeps_its_constraint_and_its_energy(pendulum: pin.Model) -> None:
-    """Pin the second link's tip to where it starts: a closed loop through the world."""
+def test_a_pinned_pendulum_holds_still_under_redundant_constraints(pendulum: pin.Model) -> None:
+    """Pin the second link's tip in 3D to where it starts: a closed loop through the world
+    with 3 constraint rows on a planar 2-dof chain (one row redundant, which mu > 0 keeps
+    regular). The loop is locked: it must stay put and closed under gravity."""
     model = pendulum
     data = model.createData()
     q0 = np.array([0.6, -1.2])
@@ -90,8 +92,6 @@ def test_a_pinned_pendulum_keeps_its_constraint_and_its_energy(pendulum: pin.Mod
     )
     integ = ConstrainedIntegrator(model, [cm], dt=1e-3, integrator="rk4")
     q, v = q0.copy(), np.zeros(2)
-    # the pinned double pendulum is a single closed chain with one degree of freedom at most;
-    # with the tip fixed in 3D it is locked: it must not move under gravity
     for _ in range(1000):
         q, v = integ.step(q, v, np.zeros(2))
     pin.forwardKinematics(model, data, q)
