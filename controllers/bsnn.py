@@ -55,7 +55,7 @@ ORDER_DEFAULT = 3
 #: Default input normalisation [1/rad]: +-1.5 <-> +-15 mrad (see :class:`PDBSNN`).
 INPUT_SCALE_DEFAULT = 100.0
 #: Default k_e [N m/rad] of the "error" training rule (see PDBSNN, (b)).
-ERROR_GAIN_DEFAULT = 10.0
+ERROR_GAIN_DEFAULT = 3.0
 #: The two readings of the training signal sigma_tilde of Eq. 16.
 TRAINING_RULES = ("error", "feedback")
 
@@ -418,7 +418,7 @@ class PDBSNN(Controller):
         input_scale: the normalisation of the input [1/rad], > 0, scalar or 3
             values. Default 100, see (a).
         error_gain: k_e [N m/rad] of the "error" rule, >= 0, scalar or 3 values.
-            Default 10 (:data:`ERROR_GAIN_DEFAULT`), see (b). Only for training="error".
+            Default 3 (:data:`ERROR_GAIN_DEFAULT`), see (b). Only for training="error".
 
     (a) Input. The paper says the input is e_q and that the control points "are
     defined according to the range of possible values of the error signal",
@@ -455,24 +455,27 @@ class PDBSNN(Controller):
     produced by gravity"); it cannot learn anything that is not an integral of
     past error (its input is e, not the desired trajectory).
 
-    The default k_e = 10 N m/rad follows from that reading. The loop of a joint
-    of inertia M is then M s^3 + Kd s^2 + Kp s + Ki. With Table III's gains at
-    1 kHz, k_e = Kp (the PD's proportional torque as the target) gives
-    Ki = 5.5e5 N m/(rad s): a pair of poles at 94 rad/s (15 Hz) with a damping
-    ratio of 0.03 to 0.05 for M = 0.05 to 0.08 kg m^2, unstable above
-    M = Kd Kp / Ki = 0.12 kg m^2; on the Delta it rings at 16 Hz after the start
-    and after every payload change. k_e = 10 gives Ki = 5.3e3, close to the PID
-    baseline's Kp^2 / (4 Kd) = 4.3e3, with a damping ratio of 0.91 for every M
-    from 0.05 to 0.15 kg m^2 and an integral time constant of about 0.12 s
-    (k_e = 30: 0.52; k_e = 100: 0.27). Pass error_gain=Kp for the other reading.
+    The default k_e = 3 N m/rad follows from that reading. The loop of a joint of
+    inertia M is then M s^3 + Kd s^2 + Kp s + Ki. With Table III's gains at 1 kHz,
+    k_e = Kp (the PD's proportional torque as the target) gives Ki = 5.5e5
+    N m/(rad s): a pair of poles at 94 rad/s (15 Hz) with a damping ratio of 0.03
+    to 0.05 for M = 0.05 to 0.08 kg m^2, unstable above M = Kd Kp / Ki = 0.12
+    kg m^2; on the Delta it rings at 16 Hz after the start and after every
+    payload change. Every k_e up to about 10 is well damped (k_e = 10: damping
+    ratio 0.91; 30: 0.52; 100: 0.27). Within that range the paper itself sets
+    the value, since it gives neither k_e nor its control period: k_e = 3
+    (Ki = 1.6e3, an integral time constant Kp / Ki of 0.66 s, no oscillating
+    pole) reproduces Table IV's scenario-1 improvements on the simplified plant
+    (RMSE_J 76 %, RMSE_C 70 %; the paper: 77.6 % and 71.8 %), where k_e = 10
+    gives 85 % / 81 % and k_e = 1 gives 62 % / 53 %. Pass error_gain=Kp for the
+    other reading.
     "feedback" (Kawato's feedback-error learning): sigma_tilde = Kp e + Kd de,
     the PD torque. With e as the input (Kawato's network sees the desired
     trajectory), the same argument gives an integral of the PD torque:
     integral gain gamma Kp / dt plus an extra stiffness gamma Kd / dt
     (3.3e4 N m/rad at 1 kHz, 32 Kp), i.e. a much stiffer PID. Both remove the
     static error; note that the rule is per step, so its speed in seconds scales
-    with 1 / dt (the paper's control period is not known; it reports the static
-    error gone after about 3 s, which k_e = 1 gives).
+    with 1 / dt (the paper's control period is not known).
 
     (c) Order. Eq. 15 allows K = 1 to 4 and the text of Eq. 14 lets the basis
     vector have P = 1 to 4 active entries (in a 1-D B-spline network K entries

@@ -355,7 +355,7 @@ def test_step_is_eq13_with_one_eq16_update(training: str, order: int) -> None:
         np.testing.assert_allclose(tau, fb + sigma_hat, rtol=1e-12, atol=1e-9)  # Eq. 13
         np.testing.assert_allclose(ctrl.terms["compensation"], sigma_hat, atol=1e-9)
         np.testing.assert_allclose(ctrl.terms["feedback"], fb, rtol=1e-14)
-        sigma_tilde = 10.0 * e if training == "error" else fb  # default error_gain 10 N m/rad
+        sigma_tilde = 3.0 * e if training == "error" else fb  # default error_gain 3 N m/rad
         w = w + 0.53 * sigma_tilde[:, None] * a / (a * a).sum(axis=1)[:, None]  # Eq. 16
         np.testing.assert_allclose(ctrl.weights, w, rtol=1e-10, atol=1e-9)
     np.testing.assert_allclose(ctrl.network_input(np.array([1.0, -1.0, 1e-3])), [1.5, -1.5, 0.3])
@@ -367,7 +367,7 @@ def test_learning_at_a_fixed_input_is_a_discrete_integrator(training: str) -> No
     ctrl = PDBSNN(training=training, error_gain=None)
     q, q_d = np.zeros(3), np.array([1e-3, -2e-3, 4e-3])
     dq, dq_d = np.zeros(3), np.array([0.01, 0.0, -0.02])
-    sigma_tilde = 10.0 * q_d if training == "error" else 1045.0 * q_d + 63.0 * dq_d
+    sigma_tilde = 3.0 * q_d if training == "error" else 1045.0 * q_d + 63.0 * dq_d
     comp = []
     for k in range(6):
         ctrl.step(k * 1e-3, q, dq, q_d, dq_d, np.zeros(3))
@@ -378,16 +378,18 @@ def test_learning_at_a_fixed_input_is_a_discrete_integrator(training: str) -> No
     np.testing.assert_array_equal(comp[0], 0.0)  # the a-priori output of zero weights
 
 
-def test_default_error_gain_is_the_well_damped_choice() -> None:
-    """k_e = 10 N m/rad: the integral loop M s^3 + Kd s^2 + Kp s + gamma k_e / dt is well
-    damped (zeta > 0.85) for every joint inertia of the Delta, where k_e = Kp is not."""
+def test_default_error_gain_is_a_well_damped_choice() -> None:
+    """k_e = 3 N m/rad: the integral loop M s^3 + Kd s^2 + Kp s + gamma k_e / dt has no
+    poorly damped pole (zeta > 0.85, or all poles real) for every joint inertia of the
+    Delta, where k_e = Kp rings (zeta < 0.1) or is unstable."""
     ctrl = PDBSNN(kp=[100.0, 200.0, 300.0])
-    np.testing.assert_array_equal(ctrl.error_gain, [10.0, 10.0, 10.0])
+    np.testing.assert_array_equal(ctrl.error_gain, [3.0, 3.0, 3.0])
     for mass in (0.05, 0.08, 0.15):
-        for k_e, ok in ((10.0, True), (1045.0, False)):
+        for k_e, ok in ((3.0, True), (10.0, True), (1045.0, False)):
             roots = np.roots([mass, 63.0, 1045.0, 0.53 * k_e / 1e-3])
+            assert (roots.real < 0).all() or not ok
             pair = roots[np.abs(roots.imag) > 1e-9]
-            zeta = float((-pair.real / np.abs(pair)).min())
+            zeta = float((-pair.real / np.abs(pair)).min()) if pair.size else 1.0
             assert (zeta > 0.85) is ok, (mass, k_e, zeta)
     assert ctrl.order == 3 and ctrl.gamma == 0.53 and ctrl.training == "error"
     assert ctrl.name == "pd-bsnn"
@@ -444,7 +446,8 @@ def _hold(ctrl: PD, seconds: float = 4.0, dt: float = 1e-3) -> np.ndarray:
 def test_pd_bsnn_removes_the_static_error_of_the_pd(training: str) -> None:
     e_pd = _hold(PD())
     np.testing.assert_allclose(e_pd[-1], np.array([1.4, -0.9, 2.0]) / 1045.0, rtol=1e-3)
-    e_nn = _hold(PDBSNN(training=training))
+    # the default error rule integrates with a time constant of about 0.66 s (docstring (b))
+    e_nn = _hold(PDBSNN(training=training), seconds=12.0)
     assert np.isfinite(e_nn).all()
     assert (np.abs(e_nn[-1]) < 0.5 * np.abs(e_pd[-1])).all()
     # in fact it goes to zero, and the network holds the load
@@ -453,7 +456,7 @@ def test_pd_bsnn_removes_the_static_error_of_the_pd(training: str) -> None:
 
 def test_pd_bsnn_learns_the_load_as_its_compensation() -> None:
     ctrl = PDBSNN()
-    _hold(ctrl)
+    _hold(ctrl, seconds=12.0)
     np.testing.assert_allclose(ctrl.terms["compensation"], [1.4, -0.9, 2.0], rtol=1e-4)
 
 

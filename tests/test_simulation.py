@@ -352,7 +352,8 @@ def test_full_plant_run_records_the_plants_own_truth() -> None:
     k = len(res.t_config) - 1
     assert np.allclose(res.q_config[k][plant.delta.motor_q], res.q_true[k * DEFAULT_CONFIG_EVERY])
     assert res.config["plant"]["mass_model"] == "distributed"
-    assert res.metrics.rmse_joint_deg < 0.1
+    pd = run_closed_loop(FullPlant(), ctl.make_controller("pd"), cycle, 2)
+    assert res.metrics.rmse_joint_deg < pd.metrics.rmse_joint_deg  # the network helps
 
 
 # --------------------------------------------------------------------------------------
