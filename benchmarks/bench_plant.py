@@ -27,7 +27,8 @@ def best(fn, number: int, repeat: int = 7) -> float:
 
 
 def measure(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> None:
-    plant = FullPlant(integrator=integrator, check_every=10**9)  # type: ignore[arg-type]
+    # the shipped defaults, divergence checks included
+    plant = FullPlant(integrator=integrator)  # type: ignore[arg-type]
     plant.reset(q_act)
     m, d = plant.model, plant.data
     q, v = plant.q.copy(), plant.v.copy()
