@@ -540,7 +540,13 @@ def _run_play(args: argparse.Namespace) -> int:
         wait_for_browser=0.0 if args.no_wait else None,
         repeat=args.repeat,
         on_ready=lambda url: print(
-            f"Meshcat: {url} (waiting for a browser; Ctrl-C to stop)", flush=True
+            f"Meshcat: {url} "
+            + (
+                "(playing; Ctrl-C to stop)"
+                if args.no_wait
+                else "(waiting for a browser; Ctrl-C to stop)"
+            ),
+            flush=True,
         ),
     )
     return 0
