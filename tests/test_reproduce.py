@@ -200,3 +200,23 @@ def test_study_writes_its_tables(tmp_path: Path) -> None:
     assert len(data["entries"]) == 2 and json.loads((tmp_path / "study.json").read_text())
     assert (tmp_path / "study" / "simplified-s1-pd-bsnn-order3-trainingfeedback.json").is_file()
     assert len(STUDY_CASES) == 12
+
+
+@pytest.mark.slow
+def test_readme_table_is_what_reproduce_prints(rep: Reproduction) -> None:
+    """The README's simplified-plant rows are this run's figures, at their printed precision
+    (a change of defaults that moves them must update the README)."""
+    import re
+
+    readme = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    names = {"PD": "pd", "PD + BSNN": "pd-bsnn"}
+    row = re.compile(
+        r"^\| simplified \| (\d) \| (PD|PD \+ BSNN) \| ([\d.]+) \([\d.]+\) \|[^|]*\| ([\d.]+) ",
+        re.MULTILINE,
+    )
+    found = row.findall(readme)
+    assert len(found) == 4, found
+    for scenario, ctrl, rmse_c, rmse_j in found:
+        m = rep.results[("simplified", int(scenario), names[ctrl])].metrics
+        assert f"{m.rmse_cartesian_cm:.4f}" == rmse_c, (scenario, ctrl)
+        assert f"{m.rmse_joint_deg:.4f}" == rmse_j, (scenario, ctrl)
