@@ -20,11 +20,24 @@ __all__ = ["PDGravity", "ComputedTorque", "CT_BANDWIDTH_DEFAULT"]
 CT_BANDWIDTH_DEFAULT = 40.0
 
 
-def _payload(value: Any) -> float:
-    return real_number("payload", value, low=0.0)
+class _ModelBased(Controller):
+    """What both baselines hold: a model, two gain vectors and the assumed payload."""
+
+    def __init__(self, model: DynamicsModel, kp: Any, kd: Any, payload: float) -> None:
+        self.model: DynamicsModel = check_model(model)
+        self.kp: Array = gain_vector("kp", kp)
+        self.kd: Array = gain_vector("kd", kd)
+        self.payload: float = real_number("payload", payload, low=0.0)
+        super().__init__()
+
+    def _describe(self) -> str:
+        return (
+            f"model={type(self.model).__name__}, kp={self.kp.tolist()}, "
+            f"kd={self.kd.tolist()}, payload={self.payload}"
+        )
 
 
-class PDGravity(Controller):
+class PDGravity(_ModelBased):
     """tau = Kp e + Kd de + G(q): a PD with the model's gravity torque added.
 
     With an exact G the static error at rest vanishes (G is what holds the robot
@@ -49,11 +62,7 @@ class PDGravity(Controller):
         kd: Any = KD_PAPER,
         payload: float = 0.0,
     ) -> None:
-        self.model: DynamicsModel = check_model(model)
-        self.kp: Array = gain_vector("kp", kp)
-        self.kd: Array = gain_vector("kd", kd)
-        self.payload: float = _payload(payload)
-        super().__init__()
+        super().__init__(model, kp, kd, payload)
 
     def step(
         self,
@@ -70,14 +79,8 @@ class PDGravity(Controller):
         self._terms = {"feedback": feedback, "model": gravity}
         return feedback + gravity
 
-    def _describe(self) -> str:
-        return (
-            f"model={type(self.model).__name__}, kp={self.kp.tolist()}, "
-            f"kd={self.kd.tolist()}, payload={self.payload}"
-        )
 
-
-class ComputedTorque(Controller):
+class ComputedTorque(_ModelBased):
     """tau = M(q) (ddq_d + Kp e + Kd de) + C(q, dq) dq + G(q) (inverse dynamics, Eq. 12).
 
     With an exact model the closed loop is the linear, decoupled error dynamics
@@ -110,11 +113,7 @@ class ComputedTorque(Controller):
         kd: Any = 2.0 * CT_BANDWIDTH_DEFAULT,
         payload: float = 0.0,
     ) -> None:
-        self.model: DynamicsModel = check_model(model)
-        self.kp: Array = gain_vector("kp", kp)
-        self.kd: Array = gain_vector("kd", kd)
-        self.payload: float = _payload(payload)
-        super().__init__()
+        super().__init__(model, kp, kd, payload)
 
     def step(
         self,
@@ -132,9 +131,3 @@ class ComputedTorque(Controller):
         model += self.model.gravity(q, self.payload)
         self._terms = {"feedback": feedback, "model": model}
         return feedback + model
-
-    def _describe(self) -> str:
-        return (
-            f"model={type(self.model).__name__}, kp={self.kp.tolist()}, "
-            f"kd={self.kd.tolist()}, payload={self.payload}"
-        )
