@@ -37,7 +37,7 @@ from .parameters import DeltaParameters
 if TYPE_CHECKING:
     from .plant import Payload
 
-__all__ = ["MujocoPlant", "INTEGRATORS", "import_mujoco"]
+__all__ = ["MujocoPlant", "INTEGRATORS", "import_mujoco", "full_mass_matrix"]
 
 Array = NDArray[np.float64]
 
@@ -66,6 +66,23 @@ def import_mujoco() -> Any:
             "mujoco", "the MuJoCo plant", "pip install 'delta-pin[mujoco]'"
         ) from exc
     return mujoco
+
+
+def full_mass_matrix(model: Any, data: Any) -> Array:
+    """MuJoCo's dense joint-space mass matrix (nv, nv) [SI] after ``mj_forward``.
+
+    ``mj_fullM`` takes ``(m, dst, qM)`` up to MuJoCo 3 and ``(m, d, dst)`` from
+    MuJoCo 4 on (``d.qM`` is gone there); the version decides which.
+    """
+    from packaging.version import Version
+
+    mujoco = import_mujoco()
+    dense = np.zeros((model.nv, model.nv))
+    if Version(mujoco.__version__) >= Version("4"):
+        mujoco.mj_fullM(model, data, dense)
+    else:  # pragma: no cover - exercised only where MuJoCo 3 is installed
+        mujoco.mj_fullM(model, dense, data.qM)
+    return dense
 
 
 class MujocoPlant:

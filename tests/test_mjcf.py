@@ -46,7 +46,7 @@ if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
 else:
     mujoco = pytest.importorskip("mujoco", reason="pip install mujoco (the test extra has it)")
 
-from delta_pin.mujoco_plant import MujocoPlant  # noqa: E402 - after the importorskip
+from delta_pin.mujoco_plant import MujocoPlant, full_mass_matrix  # noqa: E402 - after the importorskip
 
 P = DeltaParameters.paper()
 #: Another robot, to check that the writer follows the parameters (not just the paper's).
@@ -228,8 +228,7 @@ def test_mujoco_mass_matrix_and_bias_match_the_urdf(delta: DeltaModel, mj_model)
     for q, v in _random_states(dm, 8, seed=7):
         _set_mj_state(m, d, dm, q, v)
         mujoco.mj_forward(m, d)
-        mass = np.zeros((m.nv, m.nv))
-        mujoco.mj_fullM(m, d, mass)
+        mass = full_mass_matrix(m, d)
         ref = _symmetric(pin.crba(dm.model, data, q))[np.ix_(idx, idx)]
         worst_m = max(worst_m, float(np.abs(mass - ref).max()))
         bias = pin.rnea(dm.model, data, q, v, np.zeros(dm.model.nv))[idx]
@@ -491,8 +490,7 @@ def test_plant_payload_changes_the_mass_matrix_like_fullplant() -> None:
     q_act = np.array([0.3, 0.1, 0.5])
     plant.reset(q_act)
     q = full.delta.assemble(q_act)
-    mass = np.zeros((21, 21))
-    mujoco.mj_fullM(plant.model, plant.data, mass)
+    mass = full_mass_matrix(plant.model, plant.data)
     idx = [full.delta.q_index(n) for n in _mj_joint_names(plant.model)]
     ref = _symmetric(pin.crba(full.model, full.data, q))[np.ix_(idx, idx)]
     assert np.abs(mass - ref).max() < DYNAMICS_TOL
