@@ -152,30 +152,28 @@ class PaperModel:
     def forward_floats(self, q, dq, tau, m_t: float) -> list[float]:  # noqa: ANN001
         """ddq for one state on Python floats (:func:`kinematics.terms_one`): the
         simplified plant's hot loop, where numpy's per-call cost exceeds the arithmetic.
-        ``q``, ``dq``, ``tau``: sequences of three finite floats; ``m_t``: platform mass [kg]."""
+        ``q``, ``dq``, ``tau``: sequences of three finite floats; ``m_t``: platform mass [kg].
+
+        Straight-line code: M = I_aa 1 + m_t J^T J (symmetric: six entries) and
+        rhs = tau - m_t J^T (dJ dq + g z) + m_ra g cos q, solved by Cramer's rule.
+        """
         p = self.params
         jac, djdq, _ = kin.terms_one(q, dq, p)
-        g = p.g
-        (j00, j01, j02), (j10, j11, j12), (j20, j21, j22) = jac
-        cols = ((j00, j10, j20), (j01, j11, j21), (j02, j12, j22))
+        (a0, b0, c0), (a1, b1, c1), (a2, b2, c2) = jac  # rows of J; columns a, b, c
         d0, d1, d2 = djdq
+        g = p.g
+        d2g = d2 + g  # dJ dq + g z: the platform's inertial and gravity load per unit mass
         iaa, mra_g = p.I_aa, p.m_ra * g
-        mm = [
-            [
-                (iaa if r == c else 0.0)
-                + m_t
-                * (cols[r][0] * cols[c][0] + cols[r][1] * cols[c][1] + cols[r][2] * cols[c][2])
-                for c in range(3)
-            ]
-            for r in range(3)
-        ]
-        rhs = [
-            tau[r]
-            - m_t * (cols[r][0] * d0 + cols[r][1] * d1 + cols[r][2] * d2 + g * cols[r][2])
-            + mra_g * math.cos(q[r])
-            for r in range(3)
-        ]
-        return kin._solve3(mm, rhs)
+        maa = iaa + m_t * (a0 * a0 + a1 * a1 + a2 * a2)
+        mbb = iaa + m_t * (b0 * b0 + b1 * b1 + b2 * b2)
+        mcc = iaa + m_t * (c0 * c0 + c1 * c1 + c2 * c2)
+        mab = m_t * (a0 * b0 + a1 * b1 + a2 * b2)
+        mac = m_t * (a0 * c0 + a1 * c1 + a2 * c2)
+        mbc = m_t * (b0 * c0 + b1 * c1 + b2 * c2)
+        ra = tau[0] - m_t * (a0 * d0 + a1 * d1 + a2 * d2g) + mra_g * math.cos(q[0])
+        rb = tau[1] - m_t * (b0 * d0 + b1 * d1 + b2 * d2g) + mra_g * math.cos(q[1])
+        rc = tau[2] - m_t * (c0 * d0 + c1 * d1 + c2 * d2g) + mra_g * math.cos(q[2])
+        return kin._solve3([[maa, mab, mac], [mab, mbb, mbc], [mac, mbc, mcc]], [ra, rb, rc])
 
     def kinetic_energy(self, q: ArrayLike, dq: ArrayLike, payload: float = 0.0) -> Array:
         """0.5 dq^T M dq [J]."""
