@@ -20,6 +20,27 @@ __all__ = ["main", "build_parser"]
 Runner = Callable[[argparse.Namespace], int]
 
 
+def _add_param_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--param",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="override one DeltaParameters field [SI units], e.g. --param L=0.35 (repeatable)",
+    )
+
+
+def _add_control_rate(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--control-rate",
+        type=float,
+        default=1000.0,
+        metavar="HZ",
+        help="controller rate [Hz], zero-order hold on the plant (default 1000, the paper's "
+        "1 ms period)",
+    )
+
+
 def _add_urdf(sub: argparse._SubParsersAction) -> Runner:
     p = sub.add_parser(
         "urdf",
@@ -31,13 +52,7 @@ def _add_urdf(sub: argparse._SubParsersAction) -> Runner:
         ),
     )
     p.add_argument("--out", type=Path, default=Path("urdf"), help="output folder (default: urdf)")
-    p.add_argument(
-        "--param",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="override one DeltaParameters field [SI units], e.g. --param L=0.35 (repeatable)",
-    )
+    _add_param_option(p)
     p.add_argument("--no-mjcf", action="store_true", help="skip the MJCF file")
     return _run_urdf
 
@@ -95,13 +110,7 @@ def _add_kinematics(sub: argparse._SubParsersAction) -> Runner:
     g.add_argument(
         "--q", type=float, nargs=3, metavar=("Q1", "Q2", "Q3"), help="motor angles [rad]"
     )
-    p.add_argument(
-        "--param",
-        action="append",
-        default=[],
-        metavar="NAME=VALUE",
-        help="override one DeltaParameters field [SI units] (repeatable)",
-    )
+    _add_param_option(p)
     return _run_kinematics
 
 
@@ -243,13 +252,7 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> Runner:
         help="skip runs/<name>.html, the self-contained Meshcat animation of each run",
     )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument(
-        "--control-rate",
-        type=float,
-        default=1000.0,
-        metavar="HZ",
-        help="controller rate [Hz] (default 1000, the paper's 1 ms period)",
-    )
+    _add_control_rate(p)
     p.add_argument(
         "--mass-model",
         choices=("distributed", "lumped"),
@@ -357,13 +360,7 @@ def _add_simulate(sub: argparse._SubParsersAction) -> Runner:
         metavar="S",
         help="simulated time [s] (default: the cycle's; after it the end point is held)",
     )
-    p.add_argument(
-        "--control-rate",
-        type=float,
-        default=1000.0,
-        metavar="HZ",
-        help="controller rate [Hz], zero-order hold on the plant (default 1000)",
-    )
+    _add_control_rate(p)
     p.add_argument(
         "--plant-dt",
         type=float,
