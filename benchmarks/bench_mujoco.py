@@ -2,13 +2,13 @@
 
 The task is the paper's scenario 1: PD + BSNN (``controllers.make_controller("pd-bsnn")``)
 at 1 kHz with zero-order hold along the default pick-and-place cycle
-(:func:`delta_pin.trajectory.default_cycle`, 9.8 s), run by
-:func:`delta_pin.simulation.run_closed_loop` (``record_every=1``, the defaults) on
+(:func:`delta_pin.trajectory.cycle.default_cycle`, 9.8 s), run by
+:func:`delta_pin.sim.runner.run_closed_loop` (``record_every=1``, the defaults) on
 
-* ours: :class:`delta_pin.plant.FullPlant` (rigid closures, ``pin.constraintDynamics``),
-  each integrator of :data:`delta_pin.integrator.INTEGRATORS` (rk4, semi-implicit),
+* ours: :class:`delta_pin.dynamics.plant.FullPlant` (rigid closures, ``pin.constraintDynamics``),
+  each integrator of :data:`delta_pin.dynamics.integrator.INTEGRATORS` (rk4, semi-implicit),
   default Baumgarte gains and proximal settings;
-* MuJoCo: :class:`delta_pin.mujoco_plant.MujocoPlant` on the exported MJCF
+* MuJoCo: :class:`delta_pin.dynamics.mujoco_plant.MujocoPlant` on the exported MJCF
   (``urdf/delta.xml``), integrators RK4, Euler and implicitfast, with the stiff
   closures of ``tests/test_mjcf.py`` (solref 2e-4 1, solimp 0.9999 0.9999 0.001 0.5 2;
   MuJoCo's ``refsafe`` raises the time constant to 2 steps at coarse steps).
@@ -82,13 +82,13 @@ import numpy as np
 import pinocchio as pin
 
 import controllers as ctl
-from delta_pin import integrator as integrator_module
+from delta_pin.dynamics import integrator as integrator_module
+from delta_pin.dynamics.integrator import INTEGRATORS as OUR_INTEGRATORS
+from delta_pin.dynamics.mujoco_plant import MujocoPlant, import_mujoco
+from delta_pin.dynamics.plant import FullPlant
 from delta_pin.errors import SimulationDivergedError
-from delta_pin.integrator import INTEGRATORS as OUR_INTEGRATORS
-from delta_pin.mujoco_plant import MujocoPlant, import_mujoco
-from delta_pin.plant import FullPlant
-from delta_pin.simulation import run_closed_loop
-from delta_pin.trajectory import CartesianTrajectory, SampledReference, default_cycle
+from delta_pin.sim.runner import run_closed_loop
+from delta_pin.trajectory.cycle import CartesianTrajectory, SampledReference, default_cycle
 
 CONTROL_DT = 1e-3  # [s]: 1 kHz, the paper's
 SCENARIO = 1

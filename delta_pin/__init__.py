@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
-from . import kinematics, metrics, trajectory
-from .comparison import ModelComparison, compare_models
+from . import trajectory
+from ._version import __version__
+from .dynamics.comparison import ModelComparison, compare_models
+from .dynamics.integrator import ConstrainedIntegrator
+from .dynamics.paper_model import PaperModel
+from .dynamics.plant import Encoder, Friction, FullPlant, Payload, Plant, SimplifiedPlant
 from .errors import (
     AssemblyError,
     ClosureViolationError,
@@ -21,14 +25,14 @@ from .errors import (
     ViewerError,
     WorkspaceViolationError,
 )
-from .integrator import ConstrainedIntegrator
-from .metrics import Metrics, compute_metrics
-from .model import DeltaModel, model_dir, model_files
-from .paper_model import PaperModel
-from .parameters import GRAVITY, DeltaParameters
-from .plant import Encoder, Friction, FullPlant, Payload, Plant, SimplifiedPlant
-from .reproduce import reproduce, study
-from .simulation import SCENARIOS, RunResult, Scenario, make_plant, run_closed_loop, simulate
+from .paper.reproduce import reproduce, study
+from .robot import kinematics
+from .robot.files import model_dir, model_files
+from .robot.model import DeltaModel
+from .robot.parameters import GRAVITY, DeltaParameters
+from .sim import metrics
+from .sim.metrics import Metrics, compute_metrics
+from .sim.runner import SCENARIOS, RunResult, Scenario, make_plant, run_closed_loop, simulate
 from .trajectory import (
     CartesianTrajectory,
     CycleFormatError,
@@ -41,13 +45,11 @@ from .trajectory import (
     save_cycle,
 )
 
-__version__ = "0.1.0"
-
 
 def __getattr__(name: str) -> object:
     """The viewer is imported on first use: meshcat is heavy and only the viewer needs it."""
     if name in ("DeltaViewer", "export_html"):
-        from . import viewer
+        from .view import viewer
 
         return getattr(viewer, name)
     raise AttributeError(f"module 'delta_pin' has no attribute {name!r}")

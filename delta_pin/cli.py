@@ -61,7 +61,7 @@ def _parse_params(pairs: Sequence[str]):
     from dataclasses import fields
 
     from .errors import InvalidParameterError
-    from .parameters import DeltaParameters
+    from .robot.parameters import DeltaParameters
 
     valid = [f.name for f in fields(DeltaParameters)]
     changes: dict[str, float] = {}
@@ -77,13 +77,13 @@ def _parse_params(pairs: Sequence[str]):
 
 
 def _run_urdf(args: argparse.Namespace) -> int:
-    from .description import write_description
+    from .robot.write import write_description
 
     params = _parse_params(args.param)
     paths = write_description(args.out, params)
     if not args.no_mjcf:
         try:
-            from .mjcf import write_mjcf
+            from .robot.mjcf import write_mjcf
         except ImportError:  # pragma: no cover - the MJCF writer ships with the package
             write_mjcf = None
         if write_mjcf is not None:
@@ -115,7 +115,7 @@ def _add_kinematics(sub: argparse._SubParsersAction) -> Runner:
 
 
 def _run_kinematics(args: argparse.Namespace) -> int:
-    from . import kinematics as kin
+    from .robot import kinematics as kin
 
     params = _parse_params(args.param)
     if args.x is not None:
@@ -168,8 +168,8 @@ def _add_compare_models(sub: argparse._SubParsersAction) -> Runner:
 
 
 def _run_compare_models(args: argparse.Namespace) -> int:
-    from .comparison import compare_models, write_comparison
-    from .trajectory import load_cycle
+    from .dynamics.comparison import compare_models, write_comparison
+    from .trajectory.cycle import load_cycle
 
     traj = load_cycle(args.trajectory) if args.trajectory is not None else None
     kinds = ("distributed", "lumped") if args.mass_model == "both" else (args.mass_model,)
@@ -285,8 +285,8 @@ def _rate_to_dt(rate: float) -> float:
 
 
 def _run_reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import reproduce, study
-    from .trajectory import load_cycle
+    from .paper.reproduce import reproduce, study
+    from .trajectory.cycle import load_cycle
 
     plants = ["simplified"] if args.quick else args.plants
     traj = load_cycle(args.trajectory) if args.trajectory is not None else None
@@ -444,9 +444,9 @@ def _controller_options(args: argparse.Namespace) -> dict[str, object]:
 
 
 def _run_simulate(args: argparse.Namespace) -> int:
+    from .dynamics.plant import Payload
     from .errors import InvalidParameterError
-    from .plant import Payload
-    from .simulation import SCENARIO_2_PAYLOAD, get_scenario, simulate
+    from .sim.runner import SCENARIO_2_PAYLOAD, get_scenario, simulate
 
     scenario = get_scenario(args.scenario)
     if args.payload_mass is not None:
@@ -523,7 +523,7 @@ def _add_play(sub: argparse._SubParsersAction) -> Runner:
 
 
 def _run_play(args: argparse.Namespace) -> int:
-    from .viewer import export_file, play_file
+    from .view.viewer import export_file, play_file
 
     if args.html is not None:
         print(export_file(args.result, args.html))
@@ -569,7 +569,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Runner]]:
             "Meshcat playback."
         ),
     )
-    from . import __version__
+    from ._version import __version__
 
     parser.add_argument("--version", action="version", version=f"delta-pin {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")

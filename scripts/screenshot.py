@@ -2,7 +2,7 @@
 """Write docs/robot.png: the Delta in Meshcat, as a browser shows it.
 
 The picture is taken with delta-pin's own machinery: the default pick-and-place
-cycle is exported as a self-contained HTML animation (:func:`delta_pin.viewer.export_html`),
+cycle is exported as a self-contained HTML animation (:func:`delta_pin.view.viewer.export_html`),
 which headless Chromium opens and seeks to mid-transfer, payload on board
 (:func:`delta_pin.browser.screenshot`). Needs Debian's ``chromium`` and
 ``playwright`` (pip; never ``playwright install``).
@@ -21,13 +21,13 @@ REPO = Path(__file__).resolve().parent.parent
 if str(REPO) not in sys.path:  # run from a checkout without installing
     sys.path.insert(0, str(REPO))
 
+import browser  # noqa: E402  (scripts/browser.py, beside this file)
 import numpy as np  # noqa: E402
 from PIL import Image  # noqa: E402
 
-from delta_pin import browser  # noqa: E402
-from delta_pin.model import DeltaModel  # noqa: E402
-from delta_pin.trajectory import default_cycle  # noqa: E402
-from delta_pin.viewer import export_html  # noqa: E402
+from delta_pin.robot.model import DeltaModel  # noqa: E402
+from delta_pin.trajectory.cycle import default_cycle  # noqa: E402
+from delta_pin.view.viewer import export_html  # noqa: E402
 
 #: The README's picture must stay small.
 MAX_BYTES = 300_000

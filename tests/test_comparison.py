@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 
 from delta_pin.cli import main
-from delta_pin.comparison import compare_models
+from delta_pin.dynamics.comparison import compare_models
 from delta_pin.errors import InvalidParameterError
 
 

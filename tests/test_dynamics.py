@@ -6,15 +6,15 @@ import numpy as np
 import pytest
 
 from delta_pin import kinematics as kin
+from delta_pin.dynamics.paper_model import PaperModel
+from delta_pin.dynamics.plant import Encoder, Friction, FullPlant, Payload, SimplifiedPlant
 from delta_pin.errors import (
     ClosureViolationError,
     InvalidInputError,
     InvalidParameterError,
     SimulationDivergedError,
 )
-from delta_pin.paper_model import PaperModel
-from delta_pin.plant import Encoder, Friction, FullPlant, Payload, SimplifiedPlant
-from delta_pin.trajectory import default_cycle
+from delta_pin.trajectory.cycle import default_cycle
 
 PM = PaperModel()
 

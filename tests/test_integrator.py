@@ -8,8 +8,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from delta_pin.dynamics.integrator import ConstrainedIntegrator
 from delta_pin.errors import InvalidParameterError
-from delta_pin.integrator import ConstrainedIntegrator
 
 
 def _erd_file(relative: str) -> Path:

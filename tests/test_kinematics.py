@@ -15,7 +15,7 @@ from delta_pin.errors import (
     SingularityError,
     UnreachablePoseError,
 )
-from delta_pin.parameters import DeltaParameters
+from delta_pin.robot.parameters import DeltaParameters
 
 P = DeltaParameters.paper()
 

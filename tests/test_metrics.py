@@ -1,4 +1,4 @@
-"""Tests of delta_pin.metrics against hand-computed values (Eqs. 19-20, Tables IV-V)."""
+"""Tests of delta_pin.sim.metrics against hand-computed values (Eqs. 19-20, Tables IV-V)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from delta_pin.errors import InvalidInputError
-from delta_pin.metrics import (
+from delta_pin.sim.metrics import (
     DEFAULT_SETTLING_BAND,
     Metrics,
     compute_metrics,
@@ -25,7 +25,7 @@ from delta_pin.metrics import (
     steady_state_errors,
     torque_rms,
 )
-from delta_pin.trajectory import CartesianTrajectory, Move, Rest, default_cycle
+from delta_pin.trajectory.cycle import CartesianTrajectory, Move, Rest, default_cycle
 
 DT = 1e-3
 

@@ -1,4 +1,4 @@
-"""The MJCF export (delta_pin.mjcf) and the MuJoCo plant (delta_pin.mujoco_plant).
+"""The MJCF export (delta_pin.robot.mjcf) and the MuJoCo plant (delta_pin.dynamics.mujoco_plant).
 
 Three opinions on one robot: Pinocchio on the URDF + YAML (the reference,
 ``DeltaModel.load()``), Pinocchio on the MJCF, and MuJoCo on the MJCF. The tests
@@ -21,7 +21,6 @@ import pinocchio as pin
 import pytest
 
 from delta_pin import kinematics as kin
-from delta_pin.description import CHAINS, NAMES, PLATFORM_JOINTS, SIDES
 from delta_pin.errors import (
     InvalidInputError,
     InvalidParameterError,
@@ -29,7 +28,9 @@ from delta_pin.errors import (
     OptionalDependencyError,
     SimulationDivergedError,
 )
-from delta_pin.mjcf import (
+from delta_pin.robot.description import CHAINS, NAMES, PLATFORM_JOINTS, SIDES
+from delta_pin.robot.files import model_files
+from delta_pin.robot.mjcf import (
     DEFAULT_SOLIMP,
     DEFAULT_SOLREF,
     DEFAULT_TIMESTEP,
@@ -38,15 +39,15 @@ from delta_pin.mjcf import (
     pinocchio_coordinate_names,
     write_mjcf,
 )
-from delta_pin.model import DeltaModel, model_files
-from delta_pin.parameters import DeltaParameters
+from delta_pin.robot.model import DeltaModel
+from delta_pin.robot.parameters import DeltaParameters
 
 if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
     import mujoco  # in CI the cross-check must run, never skip
 else:
     mujoco = pytest.importorskip("mujoco", reason="pip install mujoco (the test extra has it)")
 
-from delta_pin.mujoco_plant import MujocoPlant, full_mass_matrix  # noqa: E402 - after the importorskip
+from delta_pin.dynamics.mujoco_plant import MujocoPlant, full_mass_matrix  # noqa: E402 - after the importorskip
 
 P = DeltaParameters.paper()
 #: Another robot, to check that the writer follows the parameters (not just the paper's).
@@ -375,7 +376,7 @@ def _run_pd(plant, q_d: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def cycle_runs() -> dict[str, object]:
-    from delta_pin.plant import FullPlant
+    from delta_pin.dynamics.plant import FullPlant
 
     q_d = _reference_angles()
     mjp = MujocoPlant(dt=CYCLE_DT, integrator="RK4", solref=CYCLE_SOLREF, solimp=CYCLE_SOLIMP)
@@ -432,7 +433,7 @@ def test_mujoco_follows_pinocchio_on_a_pd_pick_and_place(cycle_runs) -> None:
 def test_the_cross_check_sees_a_one_percent_mass_error(cycle_runs) -> None:
     """The same MuJoCo run with the platform 1 % heavier leaves the tolerance: the
     cross-check does detect modelling errors of that size."""
-    from delta_pin.plant import Payload
+    from delta_pin.dynamics.plant import Payload
 
     mjp = cycle_runs["plant"]
     mjp.set_payload(Payload(0.01 * P.m_p))
@@ -481,7 +482,7 @@ def test_plant_settings_and_closure_gains() -> None:
 
 
 def test_plant_payload_changes_the_mass_matrix_like_fullplant() -> None:
-    from delta_pin.plant import FullPlant, Payload
+    from delta_pin.dynamics.plant import FullPlant, Payload
 
     payload = Payload.box(1.0, (0.1, 0.08, 0.05), (0.01, -0.02, -0.03))
     plant, full = MujocoPlant(), FullPlant()
@@ -531,8 +532,8 @@ def test_plant_without_mujoco_names_the_install(monkeypatch: pytest.MonkeyPatch)
 def test_mujoco_follows_pinocchio_over_the_whole_default_cycle() -> None:
     """The same cross-check over the whole 9.8 s pick-and-place cycle of the paper's
     scenario 1 (all its moves and rests), PD-held, RK4 at 0.1 ms on both sides."""
-    from delta_pin.plant import FullPlant
-    from delta_pin.trajectory import default_cycle
+    from delta_pin.dynamics.plant import FullPlant
+    from delta_pin.trajectory.cycle import default_cycle
 
     q_d = default_cycle().precompute(CYCLE_DT).q
     mjp = MujocoPlant(dt=CYCLE_DT, integrator="RK4", solref=CYCLE_SOLREF, solimp=CYCLE_SOLIMP)

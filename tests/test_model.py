@@ -16,15 +16,17 @@ import pinocchio as pin
 import pytest
 
 from delta_pin import kinematics as kin
-from delta_pin.description import NAMES, closures_yaml, srdf_string, urdf_string, write_description
 from delta_pin.errors import (
     ClosureViolationError,
     InvalidInputError,
     InvalidParameterError,
     ModelFileError,
 )
-from delta_pin.model import DeltaModel, model_dir, model_files, named_poses
-from delta_pin.parameters import DeltaParameters
+from delta_pin.robot.description import NAMES, closures_yaml, srdf_string, urdf_string
+from delta_pin.robot.files import model_dir, model_files
+from delta_pin.robot.model import DeltaModel, named_poses
+from delta_pin.robot.parameters import DeltaParameters
+from delta_pin.robot.write import write_description
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -272,7 +274,8 @@ def test_wheel_ships_the_model_files(tmp_path: Path) -> None:
         """
         import numpy as np
         import delta_pin
-        from delta_pin.model import DeltaModel, model_dir
+        from delta_pin.robot.files import model_dir
+        from delta_pin.robot.model import DeltaModel
         d = model_dir()
         assert "site-packages" in str(d), d
         m = DeltaModel.load()

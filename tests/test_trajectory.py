@@ -1,4 +1,4 @@
-"""Tests of delta_pin.trajectory: quintic moves (Eqs. 17-18), cycles, joint
+"""Tests of delta_pin.trajectory.cycle: quintic moves (Eqs. 17-18), cycles, joint
 references, the workspace check and cycle files."""
 
 from __future__ import annotations
@@ -19,8 +19,8 @@ from delta_pin.errors import (
     TrajectoryError,
     WorkspaceViolationError,
 )
-from delta_pin.parameters import DeltaParameters
-from delta_pin.trajectory import (
+from delta_pin.robot.parameters import DeltaParameters
+from delta_pin.trajectory.cycle import (
     DEFAULT_JOINT_MARGIN,
     DEFAULT_MARGIN,
     DEFAULT_MIN_MEASURE,

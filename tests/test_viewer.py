@@ -20,16 +20,16 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import browser as br
 import numpy as np
 import pytest
 import umsgpack
 from PIL import Image
 
 import delta_pin
-from delta_pin import browser as br
 from delta_pin.errors import InvalidInputError, InvalidParameterError, ViewerError
-from delta_pin.model import DeltaModel
-from delta_pin.viewer import (
+from delta_pin.robot.model import DeltaModel
+from delta_pin.view.viewer import (
     DeltaViewer,
     LiveStreamer,
     RunFileError,
@@ -377,7 +377,7 @@ def test_attach_to_a_running_server(viewer: DeltaViewer, dm: DeltaModel) -> None
 _CHILD = textwrap.dedent(
     """
     import sys, time
-    from delta_pin.viewer import DeltaViewer
+    from delta_pin.view.viewer import DeltaViewer
     v = DeltaViewer()
     print(v.server_process.pid, flush=True)
     time.sleep(60)

@@ -34,10 +34,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
 
-from .errors import InvalidParameterError, SimulationDivergedError
-from .metrics import improvement_percent
-from .parameters import DeltaParameters
-from .simulation import (
+from ..errors import InvalidParameterError, SimulationDivergedError
+from ..robot.parameters import DeltaParameters
+from ..sim.metrics import improvement_percent
+from ..sim.runner import (
     DEFAULT_CONTROL_DT,
     PLANT_KINDS,
     RunResult,
@@ -51,7 +51,7 @@ from .simulation import (
     run_name,
     write_json,
 )
-from .trajectory import CartesianTrajectory, SampledReference, default_cycle
+from ..trajectory.cycle import CartesianTrajectory, SampledReference, default_cycle
 
 __all__ = [
     "PaperRow",
@@ -121,7 +121,7 @@ def _versions() -> dict[str, str]:
     import numpy
     import pinocchio
 
-    from . import __version__
+    from .._version import __version__
 
     return {
         "delta_pin": __version__,
@@ -475,7 +475,7 @@ def _run_case(
 
 def _export_html(res: RunResult, path: Path) -> Path:
     """The run as an offline Meshcat animation (30 frames per second)."""
-    from .viewer import export_html
+    from ..view.viewer import export_html
 
     arrays = res.replay_arrays()
     return export_html(

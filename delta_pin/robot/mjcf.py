@@ -68,8 +68,9 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ..errors import ModelFileError
+from ..files import write_text_atomic
 from .description import (
     ARM_HEIGHT,
     ARM_WIDTH,
@@ -83,8 +84,7 @@ from .description import (
     platform_inertia,
     rod_hang_angle,
 )
-from .errors import ModelFileError
-from .files import write_text_atomic
+from .files import model_files
 from .kinematics import AZIMUTHS
 from .parameters import DeltaParameters
 
@@ -120,8 +120,6 @@ _COLORS = {
     "dark": (0.2, 0.2, 0.2, 1.0),
 }
 _SITE_SIZE = 0.004  # [m] drawn radius of the sites (frames of the closures)
-
-Array = NDArray[np.float64]
 
 
 def _num(value: float) -> str:
@@ -447,8 +445,6 @@ def load_pinocchio(
         with tempfile.TemporaryDirectory(prefix="delta-pin-") as tmp:
             return load_pinocchio(write_mjcf(Path(tmp) / "delta.xml", p), p, legacy)
     if path is None:
-        from .model import model_files
-
         path = model_files()["mjcf"]
     path = Path(path)
     if not path.is_file():

@@ -14,20 +14,18 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
-from . import kinematics as kin
-from .errors import InvalidParameterError, ModelFileError
-from .files import atomic_write, write_text_atomic
-from .model import MASS_MODELS, MassModel
+from ..errors import InvalidParameterError, ModelFileError
+from ..files import atomic_write, write_text_atomic
+from ..robot import kinematics as kin
+from ..robot.model import MASS_MODELS, MassModel
+from ..robot.parameters import DeltaParameters
+from ..trajectory.cycle import CartesianTrajectory, default_cycle
+from ..typing import Array
 from .paper_model import PaperModel
-from .parameters import DeltaParameters
 from .plant import FullPlant
-from .trajectory import CartesianTrajectory, default_cycle
 
 __all__ = ["ModelComparison", "compare_models", "plot_comparison", "write_comparison"]
-
-Array = NDArray[np.float64]
 
 
 def _stats(diff: Array, reference: Array) -> dict[str, float]:

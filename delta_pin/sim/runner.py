@@ -47,20 +47,21 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import kinematics as kin
-from .errors import (
+from ..dynamics.paper_model import PaperModel
+from ..dynamics.plant import FullPlant, Payload, Plant, SimplifiedPlant
+from ..errors import (
     AssemblyError,
     InvalidInputError,
     InvalidParameterError,
     SimulationDivergedError,
     SingularityError,
 )
-from .files import atomic_write
+from ..files import atomic_write
+from ..robot import kinematics as kin
+from ..robot.parameters import DeltaParameters
+from ..trajectory.cycle import CartesianTrajectory, SampledReference
+from ..typing import Array
 from .metrics import Metrics, compute_metrics
-from .paper_model import PaperModel
-from .parameters import DeltaParameters
-from .plant import FullPlant, Payload, Plant, SimplifiedPlant
-from .trajectory import CartesianTrajectory, SampledReference
 
 __all__ = [
     "Scenario",
@@ -84,7 +85,6 @@ __all__ = [
     "write_json",
 ]
 
-Array = NDArray[np.float64]
 Progress = Callable[[int, int], None]
 
 #: Default control period [s] (1 kHz, as in the paper).
@@ -455,7 +455,7 @@ class RunResult:
             step = max(1, DEFAULT_CONFIG_EVERY // rec)
         if isinstance(step, bool) or not isinstance(step, int) or step < 1:
             raise InvalidParameterError("every", every, "an integer >= 1")
-        from .model import DeltaModel
+        from ..robot.model import DeltaModel
 
         dm = DeltaModel.load(self.params)
         idx = np.arange(0, len(self), step)
@@ -988,7 +988,7 @@ def simulate(
     """
     import controllers as ctl
 
-    from .trajectory import default_cycle, load_cycle
+    from ..trajectory.cycle import default_cycle, load_cycle
 
     if trajectory is None:
         traj = default_cycle(params)

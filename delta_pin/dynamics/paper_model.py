@@ -27,15 +27,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from . import kinematics as kin
-from .errors import InvalidInputError, InvalidParameterError
-from .parameters import DeltaParameters
+from ..errors import InvalidInputError, InvalidParameterError
+from ..robot import kinematics as kin
+from ..robot.parameters import DeltaParameters
+from ..typing import Array
 
 __all__ = ["PaperModel"]
 
-Array = NDArray[np.float64]
 _Z = np.array([0.0, 0.0, 1.0])
 
 

@@ -51,9 +51,10 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InvalidInputError, InvalidParameterError, RunFileError, ViewerError
-from .files import write_text_atomic
-from .model import DeltaModel
+from ..errors import InvalidInputError, InvalidParameterError, RunFileError, ViewerError
+from ..files import write_text_atomic
+from ..robot.model import DeltaModel
+from ..typing import Array
 
 try:
     with warnings.catch_warnings():
@@ -67,7 +68,7 @@ try:
         from meshcat.servers import zmqserver as _zmqserver
         from meshcat.visualizer import ViewerWindow
 except ImportError as _exc:  # pragma: no cover - meshcat is a hard dependency
-    from .errors import OptionalDependencyError
+    from ..errors import OptionalDependencyError
 
     raise OptionalDependencyError("meshcat", "the viewer (delta_pin.viewer)") from _exc
 
@@ -84,7 +85,6 @@ __all__ = [
     "running_servers",
 ]
 
-Array = NDArray[np.float64]
 
 #: Address the viewer's web server listens on unless told otherwise.
 DEFAULT_HOST = "127.0.0.1"

@@ -23,12 +23,13 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import (
+from ..errors import (
     AssemblyError,
     InvalidInputError,
     SingularityError,
     UnreachablePoseError,
 )
+from ..typing import Array
 from .parameters import DeltaParameters
 
 __all__ = [
@@ -58,8 +59,6 @@ _Z = np.array([0.0, 0.0, 1.0])
 
 #: Default threshold of the normalised singularity measures (see :func:`singularity_measures`).
 SINGULAR_TOL = 1e-7
-
-Array = NDArray[np.float64]
 
 
 _PAPER = DeltaParameters.paper()  # immutable: the default robot, validated once

@@ -57,9 +57,10 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import kinematics
-from .errors import InvalidInputError, TrajectoryError, WorkspaceViolationError
-from .parameters import DeltaParameters
+from ..errors import InvalidInputError, TrajectoryError, WorkspaceViolationError
+from ..robot import kinematics
+from ..robot.parameters import DeltaParameters
+from ..typing import Array, Point
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -88,8 +89,6 @@ __all__ = [
     "DEFAULT_CHECK_DT",
 ]
 
-Array = NDArray[np.float64]
-Point = tuple[float, float, float]
 
 #: Default reachability margin of :func:`check_workspace` (dimensionless, see
 #: :func:`delta_pin.kinematics.reachability`): every chain keeps

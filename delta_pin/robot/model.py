@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 import tempfile
 from dataclasses import dataclass, field
-from importlib import resources
 from pathlib import Path
 from typing import Literal
 
@@ -20,6 +19,14 @@ import pinocchio as pin
 import yaml
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import (
+    ClosureViolationError,
+    InvalidInputError,
+    InvalidParameterError,
+    ModelFileError,
+    SingularityError,
+)
+from ..typing import Array
 from . import kinematics as kin
 from .description import (
     CHAINS,
@@ -31,18 +38,10 @@ from .description import (
     rod_hang_angle,
     urdf_string,
 )
-from .errors import (
-    ClosureViolationError,
-    InvalidInputError,
-    InvalidParameterError,
-    ModelFileError,
-    SingularityError,
-)
+from .files import model_files
 from .parameters import DeltaParameters
 
 __all__ = [
-    "model_dir",
-    "model_files",
     "DeltaModel",
     "MassModel",
     "named_poses",
@@ -57,37 +56,8 @@ MASS_MODELS: tuple[str, ...] = ("distributed", "lumped")
 #: positive-definite tree mass matrix, so the rods keep a negligible mass.
 LUMPED_ROD_MASS_FRACTION = 1e-9
 
-Array = NDArray[np.float64]
 _COS_AZ = tuple(math.cos(a) for a in kin.AZIMUTHS)
 _SIN_AZ = tuple(math.sin(a) for a in kin.AZIMUTHS)
-
-
-def model_dir() -> Path:
-    """The folder holding delta.urdf, delta.yaml, delta.srdf (and delta.xml).
-
-    An installed wheel ships it as package data (``delta_pin/urdf``); a source
-    checkout (editable install) has it at the repository's top level (``urdf/``).
-    """
-    packaged = Path(str(resources.files("delta_pin"))) / "urdf"
-    if (packaged / "delta.urdf").is_file():
-        return packaged
-    source = Path(__file__).resolve().parent.parent / "urdf"
-    if (source / "delta.urdf").is_file():
-        return source
-    raise ModelFileError(
-        packaged, "the model files are missing (looked in the package and in the source tree)"
-    )
-
-
-def model_files() -> dict[str, Path]:
-    """Paths of the shipped description files: keys urdf, yaml, srdf, mjcf."""
-    d = model_dir()
-    return {
-        "urdf": d / "delta.urdf",
-        "yaml": d / "delta.yaml",
-        "srdf": d / "delta.srdf",
-        "mjcf": d / "delta.xml",
-    }
 
 
 def named_poses(params: DeltaParameters | None = None) -> dict[str, Array]:

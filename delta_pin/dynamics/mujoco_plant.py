@@ -19,10 +19,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from .description import NAMES
-from .errors import (
+from ..errors import (
     ClosureViolationError,
     InvalidInputError,
     InvalidParameterError,
@@ -30,16 +29,17 @@ from .errors import (
     OptionalDependencyError,
     SimulationDivergedError,
 )
-from .mjcf import DEFAULT_SOLIMP, DEFAULT_SOLREF, DEFAULT_TIMESTEP, mjcf_string
-from .model import DeltaModel, model_files
-from .parameters import DeltaParameters
+from ..robot.description import NAMES
+from ..robot.mjcf import DEFAULT_SOLIMP, DEFAULT_SOLREF, DEFAULT_TIMESTEP, mjcf_string
+from ..robot.model import DeltaModel, model_files
+from ..robot.parameters import DeltaParameters
+from ..typing import Array
 
 if TYPE_CHECKING:
     from .plant import Payload
 
 __all__ = ["MujocoPlant", "INTEGRATORS", "import_mujoco", "full_mass_matrix"]
 
-Array = NDArray[np.float64]
 
 #: Integrator names accepted by :class:`MujocoPlant` (case-insensitive) -> mjtIntegrator.
 INTEGRATORS = {

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import OptionalDependencyError, ViewerError
+from delta_pin.errors import OptionalDependencyError, ViewerError
 
 __all__ = [
     "CHROMIUM_FLAGS",

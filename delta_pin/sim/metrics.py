@@ -22,10 +22,11 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from .errors import InvalidInputError
-from .trajectory import CartesianTrajectory
+from ..errors import InvalidInputError
+from ..trajectory.cycle import CartesianTrajectory
+from ..typing import Array
 
 __all__ = [
     "rmse_cartesian_cm",
@@ -44,7 +45,6 @@ __all__ = [
     "DEFAULT_SETTLING_BAND",
 ]
 
-Array = NDArray[np.float64]
 
 #: Averaging window at the end of each rest for the steady-state error [s].
 DEFAULT_STEADY_WINDOW = 0.05

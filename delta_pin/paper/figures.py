@@ -25,11 +25,11 @@ from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .errors import InvalidInputError
-from .trajectory import CartesianTrajectory
+from ..errors import InvalidInputError
+from ..trajectory.cycle import CartesianTrajectory
 
 if TYPE_CHECKING:
-    from .simulation import RunResult
+    from ..sim.runner import RunResult
 
 __all__ = [
     "trajectory_figure",
@@ -54,7 +54,7 @@ _DPI = 110
 
 def save_figure(fig: Figure, path: str | Path, dpi: int = _DPI) -> Path:
     """Render ``fig`` to a PNG at ``path`` [dpi: dots per inch], atomically."""
-    from .simulation import atomic_write
+    from ..sim.runner import atomic_write
 
     FigureCanvasAgg(fig)
     with atomic_write(path, "wb") as fh:

@@ -11,15 +11,13 @@ import math
 from collections.abc import Callable
 from typing import Literal
 
-import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
 
-from .errors import InvalidParameterError
+from ..errors import InvalidParameterError
+from ..typing import Array
 
 __all__ = ["ConstrainedIntegrator", "INTEGRATORS", "default_baumgarte"]
 
-Array = NDArray[np.float64]
 Integrator = Literal["semi-implicit", "midpoint", "rk4"]
 INTEGRATORS: tuple[str, ...] = ("semi-implicit", "midpoint", "rk4")
 _EVALUATIONS = {"semi-implicit": 1, "midpoint": 2, "rk4": 4}

@@ -18,19 +18,20 @@ from typing import Protocol
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-from . import kinematics as kin
-from .errors import (
+from ..errors import (
     ClosureViolationError,
     InvalidInputError,
     InvalidParameterError,
     SimulationDivergedError,
 )
+from ..robot import kinematics as kin
+from ..robot.model import DeltaModel, MassModel
+from ..robot.parameters import DeltaParameters
+from ..typing import Array
 from .integrator import INTEGRATORS, ConstrainedIntegrator, Integrator, default_baumgarte
-from .model import DeltaModel, MassModel
 from .paper_model import PaperModel
-from .parameters import DeltaParameters
 
 __all__ = [
     "Payload",
@@ -41,8 +42,6 @@ __all__ = [
     "SimplifiedPlant",
     "INTEGRATORS",
 ]
-
-Array = NDArray[np.float64]
 
 
 def _vec3(value: ArrayLike, name: str) -> Array:

@@ -1,0 +1,2 @@
+"""The paper's reproduction: its tables, the acceptance checks, the reproduce job, the study
+and the figures."""

@@ -1,0 +1,1 @@
+"""Closed-loop simulation: scenarios, the runner, run results and their files, metrics."""

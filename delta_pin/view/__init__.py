@@ -1,0 +1,1 @@
+"""The Meshcat viewer: the server process, the scene, live streaming, HTML export."""
