@@ -1,0 +1,5 @@
+"""``python -m delta_pin`` runs the command line, like the ``delta-pin`` script."""
+
+from .cli import main
+
+raise SystemExit(main())
