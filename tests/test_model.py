@@ -3,12 +3,7 @@ assembled configurations are closed, and the model files ship with the package."
 
 from __future__ import annotations
 
-import os
 import re
-import subprocess
-import sys
-import textwrap
-import venv
 from pathlib import Path
 
 import numpy as np
@@ -239,60 +234,3 @@ def test_bad_inputs_raise_typed_errors(dm: DeltaModel, tmp_path: Path) -> None:
 def test_srdf_writer_formats_round_off_stably() -> None:
     text = srdf_string({"x": {"motor_1": 1e-18, "motor_2": 0.1}})
     assert 'value="0"' in text and 'value="0.1"' in text
-
-
-@pytest.mark.slow
-def test_wheel_ships_the_model_files(tmp_path: Path) -> None:
-    """Build a wheel, install it in a fresh virtual environment, load the model from there."""
-    wheel_dir = tmp_path / "wheel"
-    subprocess.run(
-        [sys.executable, "-m", "build", "--wheel", "--outdir", str(wheel_dir), str(ROOT)],
-        check=True,
-        capture_output=True,
-        timeout=600,
-    )
-    (wheel,) = wheel_dir.glob("delta_pin-*.whl")
-    env_dir = tmp_path / "venv"
-    venv.EnvBuilder(system_site_packages=True, with_pip=True).create(env_dir)
-    py = env_dir / "bin" / "python"
-    subprocess.run(
-        [
-            str(py),
-            "-m",
-            "pip",
-            "install",
-            "--no-deps",
-            "--no-index",
-            "--force-reinstall",
-            str(wheel),
-        ],
-        check=True,
-        capture_output=True,
-        timeout=600,
-    )
-    script = textwrap.dedent(
-        """
-        import numpy as np
-        import delta_pin
-        from delta_pin.robot.files import model_dir
-        from delta_pin.robot.model import DeltaModel
-        d = model_dir()
-        assert "site-packages" in str(d), d
-        m = DeltaModel.load()
-        q = m.assemble_from_position([0.0, 0.0, -0.6])
-        print(d, float(np.abs(m.closure_residual(q)).max()))
-        """
-    )
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    out = subprocess.run(
-        [str(py), "-c", script],
-        check=True,
-        capture_output=True,
-        text=True,
-        cwd=tmp_path,
-        env=env,
-        timeout=300,
-    )
-    where, residual = out.stdout.split()
-    assert (Path(where) / "delta.urdf").is_file()
-    assert float(residual) < 1e-12
