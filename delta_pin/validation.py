@@ -8,6 +8,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from .errors import InvalidInputError, InvalidParameterError
 from .typing import Array
@@ -19,6 +20,8 @@ __all__ = [
     "positive_or_none",
     "positive_int",
     "vector",
+    "array",
+    "flags",
     "choice",
     "choices",
     "known_keys",
@@ -73,14 +76,18 @@ def positive_or_none(name: str, value: Any, unit: str = "") -> float | None:
         raise InvalidParameterError(name, value, f"a finite number > 0{u} or None") from None
 
 
-def positive_int(name: str, value: Any, minimum: int = 1) -> int:
-    """An integer (Python or numpy, not bool) >= ``minimum``."""
+def positive_int(name: str, value: Any, minimum: int = 1, maximum: int | None = None) -> int:
+    """An integer (Python or numpy, not bool) >= ``minimum`` (and <= ``maximum`` if given)."""
     if (
         isinstance(value, (bool, np.bool_))
         or not isinstance(value, (int, np.integer))
         or value < minimum
+        or (maximum is not None and value > maximum)
     ):
-        raise InvalidParameterError(name, value, f"an integer >= {minimum}")
+        valid = (
+            f"an integer >= {minimum}" if maximum is None else f"an integer in {minimum}..{maximum}"
+        )
+        raise InvalidParameterError(name, value, valid)
     return int(value)
 
 
@@ -97,6 +104,39 @@ def vector(name: str, value: Any, size: int = 3, unit: str = "") -> Array:
     if not np.isfinite(arr).all():
         raise InvalidInputError(name, arr, valid)
     return arr
+
+
+def array(name: str, value: Any, shape: Sequence[int | None], unit: str = "") -> Array:
+    """Finite numbers as a float64 array of ``shape``; a ``None`` axis takes any length >= 1."""
+    u = f" [{unit}]" if unit else ""
+    dims = ", ".join("N" if n is None else str(n) for n in shape)
+    valid = f"finite numbers{u} of shape ({dims}{',' if len(shape) == 1 else ''})"
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidInputError(name, _shown(value), valid) from exc
+    if arr.ndim != len(shape) or any(
+        (n < 1) if want is None else (n != want) for want, n in zip(shape, arr.shape, strict=True)
+    ):
+        raise InvalidInputError(name, arr, f"{valid}, got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise InvalidInputError(name, arr, valid)
+    return arr
+
+
+def flags(name: str, value: Any, size: int) -> NDArray[np.bool_]:
+    """``size`` booleans as a bool array of shape (size,); numbers count as ``!= 0``."""
+    valid = f"{size} booleans"
+    try:
+        arr = np.asarray(value)
+        num = arr if arr.dtype == bool else arr.astype(float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidInputError(name, _shown(value), valid) from exc
+    if num.shape != (size,):
+        raise InvalidInputError(name, value, f"{valid}, got shape {num.shape}")
+    if num.dtype != bool and not np.isfinite(num).all():
+        raise InvalidInputError(name, value, f"{valid} (finite numbers)")
+    return num if num.dtype == bool else num != 0.0
 
 
 def choice(name: str, value: Any, valid: Iterable[Any]) -> Any:
