@@ -49,7 +49,7 @@ from .trajectory import (
 def __getattr__(name: str) -> object:
     """The viewer is imported on first use: meshcat is heavy and only the viewer needs it."""
     if name in ("DeltaViewer", "export_html"):
-        from .view import viewer
+        from . import view as viewer
 
         return getattr(viewer, name)
     raise AttributeError(f"module 'delta_pin' has no attribute {name!r}")

@@ -523,7 +523,7 @@ def _add_play(sub: argparse._SubParsersAction) -> Runner:
 
 
 def _run_play(args: argparse.Namespace) -> int:
-    from .view.viewer import export_file, play_file
+    from .view import export_file, play_file
 
     if args.html is not None:
         print(export_file(args.result, args.html))

@@ -2,9 +2,9 @@
 """Write docs/robot.png: the Delta in Meshcat, as a browser shows it.
 
 The picture is taken with delta-pin's own machinery: the default pick-and-place
-cycle is exported as a self-contained HTML animation (:func:`delta_pin.view.viewer.export_html`),
+cycle is exported as a self-contained HTML animation (:func:`delta_pin.view.export_html`),
 which headless Chromium opens and seeks to mid-transfer, payload on board
-(:func:`delta_pin.browser.screenshot`). Needs Debian's ``chromium`` and
+(:func:`browser.screenshot`, scripts/browser.py). Needs Debian's ``chromium`` and
 ``playwright`` (pip; never ``playwright install``).
 
 Usage: python scripts/screenshot.py [--out docs/robot.png] [--time 4.5]
@@ -27,7 +27,7 @@ from PIL import Image  # noqa: E402
 
 from delta_pin.robot.model import DeltaModel  # noqa: E402
 from delta_pin.trajectory.cycle import default_cycle  # noqa: E402
-from delta_pin.view.viewer import export_html  # noqa: E402
+from delta_pin.view import export_html  # noqa: E402
 
 #: The README's picture must stay small.
 MAX_BYTES = 300_000

@@ -27,9 +27,12 @@ import umsgpack
 from PIL import Image
 
 import delta_pin
+from delta_pin import validation
 from delta_pin.errors import InvalidInputError, InvalidParameterError, ViewerError
 from delta_pin.robot.model import DeltaModel
-from delta_pin.view.viewer import (
+from delta_pin.sim.runner import simulate
+from delta_pin.trajectory import CartesianTrajectory, Move, Rest
+from delta_pin.view import (
     DeltaViewer,
     LiveStreamer,
     RunFileError,
@@ -283,6 +286,92 @@ def test_run_record_round_trip_and_typed_errors(dm: DeltaModel, tmp_path: Path) 
     assert html == tmp_path / "run.html" and html.stat().st_size > 100_000
 
 
+def test_the_runners_run_file_reads_back_equal(dm: DeltaModel, tmp_path: Path) -> None:
+    cycle = CartesianTrajectory(
+        (0.0, 0.0, -0.62),
+        [Move((0.03, 0.0, -0.64), 0.2), Rest(0.2, payload=True), Move((0.0, 0.02, -0.62), 0.2)],
+    )
+    res = simulate("pd", "simplified", 2, cycle)
+    path = res.write_npz(tmp_path / "run.npz")
+    with np.load(path) as npz:  # the keys (and their order) of the format
+        assert npz.files == [
+            "t", "q", "x_desired", "x", "payload",
+            "q_actuated", "q_desired_actuated", "tau", "payload_mass",
+        ]  # fmt: skip
+        assert npz["payload"].dtype == bool and npz["payload_mass"].shape == ()
+    expected = res.replay_arrays()
+    rec = RunRecord.load(path, nq=dm.model.nq)
+    for key, value in expected.items():
+        np.testing.assert_array_equal(getattr(rec, key), value, err_msg=key)
+    assert rec.payload_mass == 1.0 and rec.payload is not None and rec.payload.any()
+    # The arrays are the same samples: the platform of each q is at x, its actuated
+    # angles are q_actuated (forward kinematics, independent of the runner).
+    for k in range(0, rec.t.size, max(1, rec.t.size // 10)):
+        np.testing.assert_allclose(dm.platform_pose(rec.q[k]).translation, rec.x[k], atol=1e-9)
+        np.testing.assert_allclose(dm.actuated(rec.q[k]), rec.q_actuated[k], atol=1e-12)
+    assert not list(tmp_path.glob(".*"))  # written through a temporary file
+
+
+def test_run_record_save_is_atomic(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    t = np.linspace(0.0, 1.0, 5)
+    rec = RunRecord(t, np.zeros((5, 21)), tau=np.ones((5, 3)))
+    path = rec.save(tmp_path / "run.npz")
+    before = path.read_bytes()
+
+    def broken_savez(fh: Any, **arrays: Any) -> None:
+        fh.write(b"PK\x03\x04 half a zip")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np, "savez_compressed", broken_savez)
+    with pytest.raises(KeyboardInterrupt):
+        RunRecord(t, np.ones((5, 21))).save(path)
+    assert path.read_bytes() == before and list(tmp_path.iterdir()) == [path]
+
+
+def test_run_record_names_the_bad_array(tmp_path: Path) -> None:
+    t = np.linspace(0.0, 1.0, 4)
+    good = {"t": t, "q": np.zeros((4, 21))}
+    for key, value in (
+        ("tau", np.zeros((3, 3))),
+        ("q_actuated", np.zeros((4, 2))),
+        ("x_desired", np.full((2, 3), np.inf)),
+        ("payload", [1.0, np.nan, 0.0, 1.0]),
+        ("payload_mass", -1.0),
+        ("payload_mass", np.zeros(2)),
+    ):
+        np.savez(tmp_path / "bad.npz", **good, **{key: value})
+        with pytest.raises(RunFileError) as err:
+            RunRecord.load(tmp_path / "bad.npz")
+        assert err.value.key == key, (key, err.value)
+    np.savez(tmp_path / "back.npz", t=t[::-1], q=good["q"])
+    with pytest.raises(RunFileError, match="non-decreasing"):
+        RunRecord.load(tmp_path / "back.npz")
+    with pytest.raises(RunFileError, match="'q'"):
+        RunRecord.from_arrays(good, nq=20)
+    rec = RunRecord.from_arrays({**good, "payload": [0, 2, 0, 0], "extra": 1})  # unknown: ignored
+    assert rec.payload is not None and rec.payload.tolist() == [False, True, False, False]
+
+
+def test_validation_arrays_and_flags() -> None:
+    pts = validation.array("p", [[0, 0, 1]], (None, 3), "m")
+    assert pts.dtype == np.float64 and pts.shape == (1, 3)
+    assert validation.array("q", np.zeros(4, dtype=np.float32), (4,)).dtype == np.float64
+    for bad in (np.zeros((0, 3)), np.zeros((2, 2)), np.zeros(3), [[1, 2, 3], [4, 5]]):
+        with pytest.raises(InvalidInputError, match="p"):
+            validation.array("p", bad, (None, 3))
+    with pytest.raises(InvalidInputError, match=r"finite numbers \[m\] of shape \(N, 3\)"):
+        validation.array("p", [[0, np.nan, 0]], (None, 3), "m")
+    assert validation.flags("f", [0, 0.5, -1], 3).tolist() == [False, True, True]
+    assert validation.flags("f", np.array([True, False]), 2).dtype == bool
+    for bad in ([True], [1.0, np.inf], ["a", "b"]):
+        with pytest.raises(InvalidInputError, match="booleans"):
+            validation.flags("f", bad, 2)
+    assert validation.positive_int("port", np.int64(65535), 1, 65535) == 65535
+    for bad in (0, 65536, True, 7.0):
+        with pytest.raises(InvalidParameterError, match=r"1\.\.65535"):
+            validation.positive_int("port", bad, 1, 65535)
+
+
 def test_scene_html_is_one_self_contained_page(dm: DeltaModel) -> None:
     html = scene_html(dm, dm.assemble_from_position([0.05, 0.0, -0.65]), payload=True)
     assert "new MeshCat.Viewer" in html and "<title>delta-pin</title>" in html
@@ -377,7 +466,7 @@ def test_attach_to_a_running_server(viewer: DeltaViewer, dm: DeltaModel) -> None
 _CHILD = textwrap.dedent(
     """
     import sys, time
-    from delta_pin.view.viewer import DeltaViewer
+    from delta_pin.view import DeltaViewer
     v = DeltaViewer()
     print(v.server_process.pid, flush=True)
     time.sleep(60)

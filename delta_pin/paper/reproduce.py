@@ -475,7 +475,7 @@ def _run_case(
 
 def _export_html(res: RunResult, path: Path) -> Path:
     """The run as an offline Meshcat animation (30 frames per second)."""
-    from ..view.viewer import export_html
+    from ..view import export_html
 
     arrays = res.replay_arrays()
     return export_html(

@@ -528,24 +528,25 @@ class RunResult:
         return Path(path)
 
     def replay_arrays(self) -> dict[str, Any]:
-        """The ``.npz`` arrays for :mod:`delta_pin.viewer` (``RunRecord``): t, q (M, nq)
+        """The arrays of the run file (:class:`~delta_pin.sim.record.RunRecord`): t, q (M, nq)
         full configurations, x_desired, x (M, 3), payload (M,) bool, payload_mass [kg],
-        plus q_actuated, q_desired_actuated (M, 3) [rad] and tau (M, 3) [N m]."""
+        q_actuated, q_desired_actuated (M, 3) [rad] and tau (M, 3) [N m]."""
+        from .record import RunRecord
+
         tc, qc = self.configurations()
         idx = np.clip(np.rint((tc - self.t[0]) / self._sample_dt()).astype(int), 0, len(self) - 1)
-        out: dict[str, Any] = {
-            "t": tc,
-            "q": qc,
-            "x_desired": self.x_desired[idx],
-            "x": self.x[idx],
-            "payload": self.payload[idx],
-            "q_actuated": self.q_true[idx],
-            "q_desired_actuated": self.q_desired[idx],
-            "tau": self.tau[idx],
-        }
-        if self.scenario.carries:
-            out["payload_mass"] = np.float64(self.scenario.payload_mass)
-        return out
+        record = RunRecord(
+            t=tc,
+            q=qc,
+            x_desired=self.x_desired[idx],
+            x=self.x[idx],
+            payload=self.payload[idx],
+            payload_mass=self.scenario.payload_mass if self.scenario.carries else None,
+            q_actuated=self.q_true[idx],
+            q_desired_actuated=self.q_desired[idx],
+            tau=self.tau[idx],
+        )
+        return record.arrays()
 
     def _sample_dt(self) -> float:
         if len(self) > 1:
@@ -553,11 +554,11 @@ class RunResult:
         return self.control_dt
 
     def write_npz(self, path: str | Path) -> Path:
-        """The replay arrays (:meth:`replay_arrays`) as a compressed ``.npz``, atomically."""
-        arrays = self.replay_arrays()
-        with atomic_write(path, "wb") as fh:
-            np.savez_compressed(fh, **arrays)
-        return Path(path)
+        """The run file (:meth:`replay_arrays`, a :class:`~delta_pin.sim.record.RunRecord`)
+        as a compressed ``.npz``, atomically."""
+        from .record import RunRecord
+
+        return RunRecord(**self.replay_arrays()).save(path)
 
     def save(
         self, folder: str | Path, *, csv_file: bool = True, npz: bool = True
