@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .metrics import Metrics, compute_metrics
+from .record import RunRecord
 from .runner import (
     SCENARIOS,
     RunResult,
@@ -18,6 +19,7 @@ __all__ = [
     "SCENARIOS",
     "get_scenario",
     "RunResult",
+    "RunRecord",
     "make_plant",
     "run_closed_loop",
     "simulate",
