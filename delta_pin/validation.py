@@ -19,6 +19,9 @@ __all__ = [
     "positive_or_none",
     "positive_int",
     "vector",
+    "flag",
+    "samples",
+    "series",
     "choice",
     "choices",
     "known_keys",
@@ -96,6 +99,61 @@ def vector(name: str, value: Any, size: int = 3, unit: str = "") -> Array:
         raise InvalidInputError(name, arr, f"{valid}, got shape {arr.shape}")
     if not np.isfinite(arr).all():
         raise InvalidInputError(name, arr, valid)
+    return arr
+
+
+def flag(name: str, value: Any) -> bool:
+    """A bool (Python or numpy), not a number or a string."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InvalidParameterError(name, value, "true or false")
+    return bool(value)
+
+
+def samples(name: str, value: Any, unit: str = "") -> tuple[Array, bool]:
+    """A finite number or a 1-D array of them, as an (N,) float64 array and whether
+    ``value`` was a scalar (callers return a scalar's result unbatched)."""
+    u = f" [{unit}]" if unit else ""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(name, _shown(value), f"real numbers{u}") from exc
+    if arr.ndim > 1:
+        raise InvalidInputError(name, arr, f"a number or shape (N,){u}, got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        raise InvalidInputError(name, arr, f"finite numbers{u}")
+    return np.atleast_1d(arr), arr.ndim == 0
+
+
+def series(
+    name: str,
+    value: Any,
+    width: int | None = None,
+    *,
+    length: int | None = None,
+    increasing: bool = False,
+    unit: str = "",
+) -> Array:
+    """N >= 1 samples of finite numbers as float64, shape (N,) when ``width`` is None,
+    else (N, width); N == ``length`` when given; strictly increasing when asked (1-D)."""
+    u = f" [{unit}]" if unit else ""
+    shape = "(N,)" if width is None else f"(N, {width})"
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(name, _shown(value), f"real numbers{u} of shape {shape}") from exc
+    if arr.ndim != (1 if width is None else 2) or (width is not None and arr.shape[1] != width):
+        raise InvalidInputError(name, arr, f"shape {shape}{u}, got {arr.shape}")
+    if arr.shape[0] == 0:
+        raise InvalidInputError(name, arr, "is empty (need at least one sample)")
+    if length is not None and arr.shape[0] != length:
+        raise InvalidInputError(name, arr, f"has {arr.shape[0]} samples, expected {length}")
+    bad = ~np.isfinite(arr.reshape(arr.shape[0], -1)).all(axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise InvalidInputError(name, arr[k], f"must be finite (NaN or inf at sample {k})")
+    if increasing and (np.diff(arr) <= 0.0).any():
+        k = int(np.argmax(np.diff(arr) <= 0.0))
+        raise InvalidInputError(name, arr, f"must be strictly increasing (sample {k + 1})")
     return arr
 
 
