@@ -1,10 +1,11 @@
-"""Tests of delta_pin.trajectory.cycle: quintic moves (Eqs. 17-18), cycles, joint
+"""Tests of delta_pin.trajectory: quintic moves (Eqs. 17-18), cycles, joint
 references, the workspace check and cycle files."""
 
 from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -16,11 +17,12 @@ from delta_pin import kinematics
 from delta_pin.errors import (
     DeltaError,
     InvalidInputError,
+    InvalidParameterError,
     TrajectoryError,
     WorkspaceViolationError,
 )
 from delta_pin.robot.parameters import DeltaParameters
-from delta_pin.trajectory.cycle import (
+from delta_pin.trajectory import (
     DEFAULT_JOINT_MARGIN,
     DEFAULT_MARGIN,
     DEFAULT_MIN_MEASURE,
@@ -38,7 +40,8 @@ from delta_pin.trajectory.cycle import (
     save_cycle,
 )
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "delta_pin"
 HOME = (0.0, 0.0, -0.62)
 
 
@@ -125,7 +128,7 @@ def test_point_to_point_eq17() -> None:
 
 @pytest.mark.parametrize("tf", [0.0, -1.0, math.nan, math.inf])
 def test_point_to_point_rejects_bad_duration(tf: float) -> None:
-    with pytest.raises(InvalidInputError):
+    with pytest.raises(InvalidParameterError, match="t_f"):
         quintic_point_to_point(0.1, [0, 0, -0.6], [0, 0, -0.7], tf)
 
 
@@ -328,9 +331,9 @@ def test_precompute_matches_pointwise(cycle: CartesianTrajectory) -> None:
     assert ref.index(-1.0) == 0 and ref.index(99.0) == 10000
     default = cycle.precompute()
     assert default.t[-1] == pytest.approx(cycle.duration)
-    with pytest.raises(InvalidInputError):
+    with pytest.raises(InvalidParameterError, match="dt"):
         cycle.precompute(0.0)
-    with pytest.raises(InvalidInputError):
+    with pytest.raises(InvalidParameterError, match="t_end"):
         cycle.precompute(1e-3, -1.0)
 
 
@@ -427,7 +430,7 @@ def test_check_reasons(cycle: CartesianTrajectory) -> None:
         check_workspace(cycle, DeltaParameters(q_max=math.radians(45.0)))
     with pytest.raises(WorkspaceViolationError, match="singularity"):
         check_workspace(cycle, min_measure=0.8)
-    with pytest.raises(InvalidInputError):
+    with pytest.raises(InvalidParameterError, match="dt"):
         check_workspace(cycle, dt=0.0)
 
 
@@ -491,10 +494,68 @@ def test_round_trip_odd_values(tmp_path: Path) -> None:
         assert loaded.name == traj.name
 
 
-@pytest.mark.parametrize("name", ["cycle.toml", "cycle.json"])
-def test_example_files_are_the_default_cycle(name: str) -> None:
-    loaded = load_cycle(EXAMPLES / name)
-    assert loaded.to_dict() == default_cycle().to_dict()
+def test_default_cycle_is_the_packaged_file() -> None:
+    """default_cycle() is the data file; the file's comments state its times truly."""
+    path = PACKAGE / "trajectory" / "default_cycle.toml"
+    cycle = default_cycle()
+    assert load_cycle(path).to_dict() == cycle.to_dict()
+    text = path.read_text()
+    stated = re.findall(r"^\[\[segments\]\] +# t = ([\d.]+) - ([\d.]+) s", text, re.MULTILINE)
+    assert [(float(a), float(b)) for a, b in stated] == [
+        (round(s.t_start, 6), round(s.t_end, 6)) for s in cycle.timeline
+    ]
+    (carried,) = cycle.payload_intervals
+    assert f"t in [{carried[0]:.1f}, {carried[1]:.1f}) s" in text
+    assert f"Total duration {cycle.duration:.1f} s" in text
+
+
+def _readme_section(title: str) -> str:
+    text = (ROOT / "README.md").read_text()
+    start = text.index(f"### {title}")
+    return text[start : text.index("\n#", start + 4)]
+
+
+def _point(cell: str) -> tuple[float, float, float]:
+    x, y, z = (float(v) for v in cell.strip("()").split(","))
+    return (x, y, z)
+
+
+def test_readme_table_is_the_default_cycle() -> None:
+    """The README's table of the default cycle, row by row, against the data."""
+    section = _readme_section("The default cycle and the scenarios")
+    rows = [
+        [c.strip() for c in line.strip().strip("|").split("|")]
+        for line in section.splitlines()
+        if re.match(r"^\| \d+ \|", line)
+    ]
+    cycle = default_cycle()
+    assert len(rows) == len(cycle.timeline)
+    for row, seg in zip(rows, cycle.timeline, strict=True):
+        index, label, to, duration, times, payload = row
+        assert int(index) == seg.index
+        name = label.replace("*", "").removesuffix(" (rest)").replace(" ", "_")
+        assert name == seg.name, row
+        assert label.endswith("(rest)") == (seg.kind == "rest"), row
+        if seg.kind == "move":
+            assert _point(to) == seg.x_end, row
+        else:
+            assert to == "", row
+        assert float(duration) == pytest.approx(seg.duration, abs=1e-12)
+        a, b = (float(v) for v in times.split("-"))
+        assert (a, b) == (round(seg.t_start, 6), round(seg.t_end, 6)), row
+        assert (payload == "yes") == seg.payload and payload in ("", "yes"), row
+    # The sentence under the table: peak speed, acceleration and the joints' range.
+    x, dx, ddx = cycle.sample(cycle.time_grid(1e-4))
+    q = kinematics.inverse_kinematics(x)
+    speed = np.linalg.norm(dx, axis=1).max()
+    accel = np.linalg.norm(ddx, axis=1).max()
+    lo, hi = np.degrees(q.min()), np.degrees(q.max())
+    stated = f"Peak speed {speed:.2f} m/s, acceleration {accel:.1f} m/s^2; joints between "
+    prose = " ".join(section.split())
+    assert stated + f"{lo:.0f} and {hi:.0f} degrees." in prose
+    apart = math.dist(cycle.pick, cycle.place)  # type: ignore[arg-type]
+    lift = cycle.home[2] - cycle.pick[2]  # type: ignore[index]
+    assert f"{apart:.2f} m apart, with {lift:.2f} m lifts" in prose
 
 
 GOOD_MOVE = '[[segments]]\ntype = "move"\nto = [0.0, 0.0, -0.65]\nduration = 1.0\n'

@@ -1,25 +1,28 @@
 """Reference trajectories: segments, the pick-and-place cycle, the workspace check, cycle files."""
 
 from .cycle import (
+    CartesianTrajectory,
+    PickAndPlaceCycle,
+    SampledReference,
+    cycle_from_dict,
+    default_cycle,
+)
+from .io import load_cycle, save_cycle
+from .segments import (
+    CycleFormatError,
+    Move,
+    Rest,
+    Segment,
+    TimedSegment,
+    quintic,
+    quintic_point_to_point,
+)
+from .workspace import (
     DEFAULT_CHECK_DT,
     DEFAULT_JOINT_MARGIN,
     DEFAULT_MARGIN,
     DEFAULT_MIN_MEASURE,
-    CartesianTrajectory,
-    CycleFormatError,
-    Move,
-    PickAndPlaceCycle,
-    Rest,
-    SampledReference,
-    Segment,
-    TimedSegment,
     check_workspace,
-    cycle_from_dict,
-    default_cycle,
-    load_cycle,
-    quintic,
-    quintic_point_to_point,
-    save_cycle,
 )
 
 __all__ = [

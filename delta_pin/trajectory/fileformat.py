@@ -1,0 +1,187 @@
+"""The cycle file format: one dictionary, written as TOML or JSON.
+
+TOML shown (``delta_pin/trajectory/default_cycle.toml`` is a full example)::
+
+    name = "my cycle"                 # optional
+    description = "free text"         # optional
+    start = [0.0, 0.0, -0.62]         # [m], required
+
+    [[segments]]
+    type = "move"                     # "move" or "rest", required
+    to = [-0.15, 0.0, -0.62]          # [m], required for a move, not allowed for a rest
+    duration = 0.5                    # [s], > 0, required
+    payload = false                   # optional (default false)
+    name = "above_pick"               # optional, unique, not "start"
+
+Every bad input raises :class:`CycleFormatError` naming the file, the segment
+(``segments[i]``, 0-based) and the field.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import tomli_w
+
+from ..typing import Point
+from .segments import CycleFormatError, Move, Rest, Segment, point_field
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+__all__ = ["CycleSpec", "SUFFIXES", "parse_cycle", "cycle_dict", "file_type", "decode", "encode"]
+
+#: The file types of cycles, by suffix.
+SUFFIXES = (".toml", ".json")
+_TOP_KEYS = ("name", "description", "start", "segments")
+_SEGMENT_KEYS = {
+    "move": ("type", "to", "duration", "payload", "name"),
+    "rest": ("type", "duration", "payload", "name"),
+}
+_HEADER = "# delta-pin cycle. Units: positions [m], durations [s].\n"
+
+
+@dataclass(frozen=True)
+class CycleSpec:
+    """A cycle's validated fields: start point [m], segments, optional labels."""
+
+    start: Point
+    segments: tuple[Segment, ...]
+    name: str | None = None
+    description: str | None = None
+
+
+def _unknown(given: Mapping[str, Any], allowed: Sequence[str]) -> list[str]:
+    return sorted(k for k in given if k not in allowed)
+
+
+def parse_cycle(data: Any, source: str | Path | None = None) -> CycleSpec:
+    """The fields of the dictionary ``data`` (see the module docstring), checked.
+
+    Raises:
+        CycleFormatError: unknown keys, missing fields, wrong types, bad values; it
+            names ``source`` (a file), the segment index and the field.
+    """
+    if not isinstance(data, Mapping):
+        raise CycleFormatError(
+            f"the top level must be a table / object, got {type(data).__name__}", path=source
+        )
+    unknown = _unknown(data, _TOP_KEYS)
+    if unknown:
+        raise CycleFormatError(
+            f"unknown key(s) {unknown}; allowed: {sorted(_TOP_KEYS)}", path=source, field=unknown[0]
+        )
+    for key in ("start", "segments"):
+        if key not in data:
+            raise CycleFormatError("missing required field", path=source, field=key)
+    for key in ("name", "description"):
+        if key in data and not isinstance(data[key], str):
+            raise CycleFormatError(f"must be a string, got {data[key]!r}", path=source, field=key)
+    try:
+        start = point_field(data["start"], "start")
+    except CycleFormatError as exc:
+        raise exc.located(source) from None
+    raw = data["segments"]
+    if isinstance(raw, (str, bytes, Mapping)) or not isinstance(raw, Sequence):
+        raise CycleFormatError(
+            "must be a list of segment tables ([[segments]] in TOML)", path=source, field="segments"
+        )
+    if len(raw) == 0:
+        raise CycleFormatError("a cycle needs at least one segment", path=source, field="segments")
+    segments = tuple(_segment(item, i, source) for i, item in enumerate(raw))
+    return CycleSpec(start, segments, data.get("name"), data.get("description"))
+
+
+def _segment(item: Any, i: int, source: str | Path | None) -> Segment:
+    if not isinstance(item, Mapping):
+        raise CycleFormatError(
+            f"must be a table / object, got {type(item).__name__}", path=source, segment=i
+        )
+    if "type" not in item:
+        raise CycleFormatError(
+            "missing required field ('move' or 'rest')", path=source, segment=i, field="type"
+        )
+    kind = item["type"]
+    if kind not in _SEGMENT_KEYS:
+        raise CycleFormatError(
+            f"must be 'move' or 'rest', got {kind!r}", path=source, segment=i, field="type"
+        )
+    allowed = _SEGMENT_KEYS[kind]
+    unknown = _unknown(item, allowed)
+    if unknown:
+        raise CycleFormatError(
+            f"unknown key(s) {unknown} for a {kind}; allowed: {sorted(allowed)}",
+            path=source,
+            segment=i,
+            field=unknown[0],
+        )
+    for key in ("to", "duration") if kind == "move" else ("duration",):
+        if key not in item:
+            raise CycleFormatError(
+                f"missing required field of a {kind}", path=source, segment=i, field=key
+            )
+    fields = {k: item[k] for k in ("duration", "payload", "name") if k in item}
+    try:
+        return Move(to=item["to"], **fields) if kind == "move" else Rest(**fields)
+    except CycleFormatError as exc:
+        raise exc.located(source, i) from None
+
+
+def cycle_dict(spec: CycleSpec) -> dict[str, Any]:
+    """The dictionary of ``spec``, ready for TOML or JSON (optional fields only when set)."""
+    out: dict[str, Any] = {}
+    if spec.name is not None:
+        out["name"] = spec.name
+    if spec.description is not None:
+        out["description"] = spec.description
+    out["start"] = list(spec.start)
+    segs: list[dict[str, Any]] = []
+    for seg in spec.segments:
+        d: dict[str, Any] = {"type": seg.kind}
+        if isinstance(seg, Move):
+            d["to"] = list(seg.to)
+        d["duration"] = seg.duration
+        if seg.payload:
+            d["payload"] = True
+        if seg.name is not None:
+            d["name"] = seg.name
+        segs.append(d)
+    out["segments"] = segs
+    return out
+
+
+def file_type(path: str | Path) -> str:
+    """``".toml"`` or ``".json"``, the type of ``path`` by its suffix."""
+    suffix = Path(path).suffix.lower()
+    if suffix not in SUFFIXES:
+        raise CycleFormatError(
+            f"unsupported file type {Path(path).suffix!r}; use .toml or .json", path=path
+        )
+    return suffix
+
+
+def decode(text: str, path: str | Path) -> Any:
+    """The dictionary in ``text``, TOML or JSON by the suffix of ``path`` (named in errors)."""
+    suffix = file_type(path)
+    try:
+        return tomllib.loads(text) if suffix == ".toml" else json.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CycleFormatError(f"invalid TOML: {exc}", path=path) from exc
+    except json.JSONDecodeError as exc:
+        raise CycleFormatError(
+            f"invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}", path=path
+        ) from exc
+
+
+def encode(data: Mapping[str, Any], path: str | Path) -> str:
+    """``data`` as TOML or JSON text by the suffix of ``path``; floats keep every digit."""
+    if file_type(path) == ".json":
+        return json.dumps(data, indent=2) + "\n"
+    return _HEADER + tomli_w.dumps(data)
