@@ -30,9 +30,8 @@ from .robot import kinematics
 from .robot.files import model_dir, model_files
 from .robot.model import DeltaModel
 from .robot.parameters import GRAVITY, DeltaParameters
-from .sim import metrics
+from .sim import SCENARIOS, RunResult, Scenario, make_plant, metrics, run_closed_loop, simulate
 from .sim.metrics import Metrics, compute_metrics
-from .sim.runner import SCENARIOS, RunResult, Scenario, make_plant, run_closed_loop, simulate
 from .trajectory import (
     CartesianTrajectory,
     CycleFormatError,

@@ -1,8 +1,10 @@
 """The ``delta-pin`` command line.
 
-Each sub-command is a pair ``_add_<name>(subparsers)`` / ``_run_<name>(args)``;
-heavy modules are imported inside the ``_run`` functions so that ``--help`` is
-fast and an optional dependency is only needed by the command that uses it.
+Each sub-command is a pair ``_add_<name>(subparsers)`` / ``_run_<name>(args)``; the
+choices of the options come from the registries (plants, controllers, integrators,
+mass models, training rules, scenarios). Heavy modules are imported inside the
+``_run`` functions, so that an optional dependency is only needed by the command that
+uses it.
 """
 
 from __future__ import annotations
@@ -12,12 +14,27 @@ import json
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import cast
 
+from .dynamics.integrator import INTEGRATORS
+from .dynamics.registry import PAPER_PLANTS, PLANTS
 from .errors import DeltaError
+from .robot.model import MASS_MODELS, MassModel
+from .sim.scenarios import SCENARIOS
 
 __all__ = ["main", "build_parser"]
 
 Runner = Callable[[argparse.Namespace], int]
+
+
+def _listed(names: Sequence[object], default: object = None, last: str = "or") -> str:
+    """``a, b (default), c or d``: the names, the default marked."""
+    words = [f"{n} (default)" if n == default else str(n) for n in names]
+    return words[0] if len(words) == 1 else f"{', '.join(words[:-1])} {last} {words[-1]}"
+
+
+def _scenarios_help(default: str) -> str:
+    return "; ".join(f"{n}: {sc.name}" for n, sc in SCENARIOS.items()) + f" (default: {default})"
 
 
 def _add_param_option(p: argparse.ArgumentParser) -> None:
@@ -82,12 +99,9 @@ def _run_urdf(args: argparse.Namespace) -> int:
     params = _parse_params(args.param)
     paths = write_description(args.out, params)
     if not args.no_mjcf:
-        try:
-            from .robot.mjcf import write_mjcf
-        except ImportError:  # pragma: no cover - the MJCF writer ships with the package
-            write_mjcf = None
-        if write_mjcf is not None:
-            paths["delta.xml"] = write_mjcf(args.out / "delta.xml", params)
+        from .robot.mjcf import write_mjcf
+
+        paths["delta.xml"] = write_mjcf(args.out / "delta.xml", params)
     for path in paths.values():
         print(path)
     return 0
@@ -154,7 +168,7 @@ def _add_compare_models(sub: argparse._SubParsersAction) -> Runner:
     p.add_argument("--out", type=Path, default=Path("results"), help="output folder")
     p.add_argument(
         "--mass-model",
-        choices=("distributed", "lumped", "both"),
+        choices=(*MASS_MODELS, "both"),
         default="both",
         help="full plant's mass model: rods with their inertia (distributed), the paper's "
         "assumptions (lumped), or both (default)",
@@ -169,10 +183,11 @@ def _add_compare_models(sub: argparse._SubParsersAction) -> Runner:
 
 def _run_compare_models(args: argparse.Namespace) -> int:
     from .dynamics.comparison import compare_models, write_comparison
-    from .trajectory.cycle import load_cycle
+    from .trajectory import load_cycle
 
     traj = load_cycle(args.trajectory) if args.trajectory is not None else None
-    kinds = ("distributed", "lumped") if args.mass_model == "both" else (args.mass_model,)
+    both = args.mass_model == "both"
+    kinds = cast("tuple[MassModel, ...]", MASS_MODELS if both else (args.mass_model,))
     print(f"{'full plant':12s} {'quantity':22s} {'max':>11s} {'rms':>11s} {'relative':>10s}")
     for kind in kinds:
         cmp = compare_models(
@@ -209,28 +224,31 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> Runner:
     p.add_argument(
         "--out", type=Path, default=Path("results"), help="output folder (default: results)"
     )
+    import controllers
+
     p.add_argument(
         "--plants",
         nargs="+",
-        choices=("simplified", "full"),
-        default=["simplified", "full"],
-        help="plants to run: simplified (the paper's Eq. 12) and/or full (closed-loop "
-        "multibody); default both",
+        choices=PAPER_PLANTS,
+        default=list(PAPER_PLANTS),
+        help="plants to run: "
+        + "; ".join(f"{name}: {PLANTS[name].description}" for name in PAPER_PLANTS)
+        + " (default: all)",
     )
     p.add_argument(
         "--scenarios",
         nargs="+",
         type=int,
-        choices=(1, 2),
-        default=[1, 2],
-        help="1: no payload; 2: 1 kg carried from pick to place (default: both)",
+        choices=tuple(SCENARIOS),
+        default=list(SCENARIOS),
+        help=_scenarios_help("all"),
     )
     p.add_argument(
         "--controllers",
         nargs="+",
         default=["pd", "pd-bsnn"],
         metavar="NAME",
-        help="controllers (pd, pd-bsnn, pid, pd-gravity, computed-torque); improvements are "
+        help=f"controllers ({', '.join(controllers.CONTROLLER_NAMES)}); improvements are "
         "over pd (default: pd pd-bsnn)",
     )
     p.add_argument(
@@ -255,7 +273,7 @@ def _add_reproduce(sub: argparse._SubParsersAction) -> Runner:
     _add_control_rate(p)
     p.add_argument(
         "--mass-model",
-        choices=("distributed", "lumped"),
+        choices=MASS_MODELS,
         default="distributed",
         help="the full plant's rods: with their own inertia (distributed, default) or the "
         "paper's lumped masses",
@@ -286,7 +304,7 @@ def _rate_to_dt(rate: float) -> float:
 
 def _run_reproduce(args: argparse.Namespace) -> int:
     from .paper.reproduce import reproduce, study
-    from .trajectory.cycle import load_cycle
+    from .trajectory import load_cycle
 
     plants = ["simplified"] if args.quick else args.plants
     traj = load_cycle(args.trajectory) if args.trajectory is not None else None
@@ -330,25 +348,31 @@ def _add_simulate(sub: argparse._SubParsersAction) -> Runner:
             "<name>.npz (for the Meshcat playback)."
         ),
     )
+    import controllers
+
     p.add_argument(
         "--controller",
         default="pd-bsnn",
         metavar="NAME",
-        help="pd, pd-bsnn (default), pid, pd-gravity or computed-torque (the model-based ones "
-        "use the paper's simplified model, Eq. 12, without the payload)",
+        help=_listed(controllers.CONTROLLER_NAMES, "pd-bsnn")
+        + f" (the model-based ones, {_listed(controllers.MODEL_BASED, last='and')}, use the "
+        "paper's simplified model, Eq. 12, without the payload)",
     )
     p.add_argument(
         "--plant",
-        choices=("simplified", "full"),
+        choices=tuple(PLANTS),
         default="simplified",
-        help="simplified: the paper's model (default); full: the closed-loop multibody plant",
+        help="; ".join(
+            f"{e.name}: {e.help}" + (" (default)" if e.name == "simplified" else "")
+            for e in PLANTS.values()
+        ),
     )
     p.add_argument(
         "--scenario",
         type=int,
-        choices=(1, 2),
+        choices=tuple(SCENARIOS),
         default=1,
-        help="1: no payload (default); 2: a payload carried from pick to place",
+        help=_scenarios_help("1") + "; see --payload-mass",
     )
     p.add_argument(
         "--trajectory", type=Path, default=None, metavar="FILE", help="cycle file (TOML or JSON)"
@@ -371,14 +395,14 @@ def _add_simulate(sub: argparse._SubParsersAction) -> Runner:
     )
     p.add_argument(
         "--integrator",
-        choices=("rk4", "midpoint", "semi-implicit"),
+        choices=INTEGRATORS,
         default="rk4",
-        help="plant integrator: rk4 (default, 4 dynamics calls a step), midpoint (2) or "
-        "semi-implicit Euler (1)",
+        help=f"plant integrator: {_listed(INTEGRATORS, 'rk4')} (dynamics calls a step: "
+        "semi-implicit Euler 1, midpoint 2, rk4 4; MuJoCo has its own, rk4 among them)",
     )
     p.add_argument(
         "--mass-model",
-        choices=("distributed", "lumped"),
+        choices=MASS_MODELS,
         default="distributed",
         help="full plant only: rods with their inertia (default) or the paper's lumped masses",
     )
@@ -397,7 +421,7 @@ def _add_simulate(sub: argparse._SubParsersAction) -> Runner:
     )
     g.add_argument(
         "--training",
-        choices=("error", "feedback"),
+        choices=controllers.TRAINING_RULES,
         default=None,
         help="pd-bsnn: the training signal of Eq. 16: the tracking error (scaled by Kp) or "
         "the PD torque (feedback-error learning)",
@@ -446,7 +470,8 @@ def _controller_options(args: argparse.Namespace) -> dict[str, object]:
 def _run_simulate(args: argparse.Namespace) -> int:
     from .dynamics.plant import Payload
     from .errors import InvalidParameterError
-    from .sim.runner import SCENARIO_2_PAYLOAD, get_scenario, simulate
+    from .sim.runner import simulate
+    from .sim.scenarios import SCENARIO_2_PAYLOAD, get_scenario
 
     scenario = get_scenario(args.scenario)
     if args.payload_mass is not None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import pytest
@@ -46,3 +47,43 @@ def test_errors_are_reported_not_raised(tmp_path: Path, capsys: pytest.CaptureFi
     assert "out of reach" in capsys.readouterr().err
     assert main(["simulate", "--controller", "nope", "--duration", "0.1", "--no-progress"]) == 1
     assert "pd-bsnn" in capsys.readouterr().err
+
+
+def test_choices_come_from_the_registries() -> None:
+    """Each choice list is a registry's, and the option's help names every choice."""
+    import controllers
+    from delta_pin.dynamics.integrator import INTEGRATORS
+    from delta_pin.dynamics.registry import PAPER_PLANTS, PLANT_NAMES
+    from delta_pin.robot.model import MASS_MODELS
+    from delta_pin.sim.scenarios import SCENARIOS
+
+    parser, _ = build_parser()
+    commands = parser._subparsers._group_actions[0].choices  # type: ignore[union-attr]
+
+    def option(command: str, flag: str) -> argparse.Action:
+        (action,) = [a for a in commands[command]._actions if flag in a.option_strings]
+        return action
+
+    expected = {
+        ("simulate", "--plant"): PLANT_NAMES,
+        ("simulate", "--integrator"): INTEGRATORS,
+        ("simulate", "--mass-model"): MASS_MODELS,
+        ("simulate", "--training"): controllers.TRAINING_RULES,
+        ("simulate", "--scenario"): tuple(SCENARIOS),
+        ("reproduce", "--plants"): PAPER_PLANTS,
+        ("reproduce", "--scenarios"): tuple(SCENARIOS),
+        ("reproduce", "--mass-model"): MASS_MODELS,
+        ("compare-models", "--mass-model"): (*MASS_MODELS, "both"),
+    }
+    for (command, flag), choices in expected.items():
+        action = option(command, flag)
+        assert tuple(action.choices) == tuple(choices), (command, flag)  # type: ignore[arg-type]
+        if flag not in ("--training", "--mass-model"):
+            for choice in choices:
+                assert str(choice) in str(action.help), (command, flag, choice)
+    for flag, command in (("--controller", "simulate"), ("--controllers", "reproduce")):
+        for name in controllers.CONTROLLER_NAMES:  # no choices: make_controller's error
+            assert name in str(option(command, flag).help), (command, name)
+    assert option("simulate", "--plant").default == "simplified"
+    assert option("reproduce", "--plants").default == list(PAPER_PLANTS)
+    assert option("simulate", "--integrator").default == "rk4"

@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from delta_pin.errors import InvalidInputError
+from delta_pin.errors import InvalidInputError, InvalidParameterError
 from delta_pin.sim.metrics import (
     DEFAULT_SETTLING_BAND,
     Metrics,
@@ -25,7 +25,7 @@ from delta_pin.sim.metrics import (
     steady_state_errors,
     torque_rms,
 )
-from delta_pin.trajectory.cycle import CartesianTrajectory, Move, Rest, default_cycle
+from delta_pin.trajectory import CartesianTrajectory, Move, Rest, default_cycle
 
 DT = 1e-3
 
@@ -74,7 +74,7 @@ def test_improvement_percent() -> None:
     # Table IV from its rounded entries.
     assert improvement_percent(0.0239, 0.0067) == pytest.approx(71.97, abs=0.01)
     for bad in ((0.0, 1.0), (-1.0, 1.0), (math.nan, 1.0), (1.0, math.inf), ("1", 1.0)):
-        with pytest.raises(InvalidInputError):
+        with pytest.raises(InvalidParameterError):
             improvement_percent(*bad)  # type: ignore[arg-type]
 
 
@@ -140,7 +140,7 @@ def test_steady_state_window_and_missing_data(cycle: CartesianTrajectory) -> Non
     tt = np.arange(0, 101) * DT
     (r,) = steady_state_errors(tt, np.zeros((101, 3)), np.zeros((101, 3)), short)
     assert r.window == pytest.approx(0.02) and r.n_samples == 21
-    with pytest.raises(InvalidInputError):
+    with pytest.raises(InvalidParameterError, match="window"):
         steady_state_errors(t, e, e, cycle, window=0.0)
 
 
@@ -172,7 +172,7 @@ def test_settling_never_and_relative_band(cycle: CartesianTrajectory, t: np.ndar
     res = {s.name: s for s in settling_times(t, e_x, cycle, band=0.0, rel_band=0.02)}
     assert res["pick_descent"].band == pytest.approx(0.0016)
     assert res["pick_descent"].settling_time == 0.0
-    with pytest.raises(InvalidInputError):
+    with pytest.raises(InvalidParameterError, match="band"):
         settling_times(t, e_x, cycle, band=-1.0)
 
 

@@ -1,4 +1,4 @@
-"""Tests of the closed-loop runner (delta_pin.sim.runner): zero-order hold, payload
+"""Tests of the closed-loop runner (delta_pin.sim): zero-order hold, payload
 schedule, determinism, divergence with the partial result kept, typed errors, atomic
 result files, the command line's ``simulate``."""
 
@@ -16,28 +16,19 @@ import controllers as ctl
 from delta_pin import kinematics as kin
 from delta_pin.cli import main
 from delta_pin.dynamics.plant import FullPlant, Payload, SimplifiedPlant
+from delta_pin.dynamics.registry import default_plant_dt, make_plant
 from delta_pin.errors import (
     ControllerConfigError,
     InvalidInputError,
     InvalidParameterError,
     SimulationDivergedError,
 )
+from delta_pin.files import atomic_write
+from delta_pin.sim import SCENARIOS, RunResult, Scenario, get_scenario, run_closed_loop, simulate
 from delta_pin.sim.metrics import rmse_joint_deg
-from delta_pin.sim.runner import (
-    DEFAULT_CONFIG_EVERY,
-    SCENARIO_2_PAYLOAD,
-    SCENARIOS,
-    RunResult,
-    Scenario,
-    atomic_write,
-    default_plant_dt,
-    get_scenario,
-    make_plant,
-    run_closed_loop,
-    run_name,
-    simulate,
-)
-from delta_pin.trajectory.cycle import CartesianTrajectory, Move, Rest
+from delta_pin.sim.results import DEFAULT_CONFIG_EVERY, run_name
+from delta_pin.sim.scenarios import SCENARIO_2_PAYLOAD
+from delta_pin.trajectory import CartesianTrajectory, Move, Rest
 
 Array = np.ndarray
 
@@ -478,7 +469,7 @@ class _ModelThatFails(ctl.PD):
 
 
 def test_an_error_of_the_controller_model_keeps_the_run_so_far() -> None:
-    from delta_pin.trajectory.cycle import default_cycle
+    from delta_pin.trajectory import default_cycle
 
     with pytest.raises(SimulationDivergedError) as info:
         run_closed_loop(SimplifiedPlant(), _ModelThatFails(), default_cycle(), 1)

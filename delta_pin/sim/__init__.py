@@ -2,16 +2,11 @@
 
 from __future__ import annotations
 
+from ..dynamics.registry import make_plant
 from .metrics import Metrics, compute_metrics
-from .runner import (
-    SCENARIOS,
-    RunResult,
-    Scenario,
-    get_scenario,
-    make_plant,
-    run_closed_loop,
-    simulate,
-)
+from .results import RunResult
+from .runner import run_closed_loop, simulate
+from .scenarios import SCENARIOS, Scenario, get_scenario
 
 __all__ = [
     "Scenario",

@@ -12,7 +12,8 @@ Inputs are sampled signals on a common time base:
 SI units inside; the paper-style outputs are in centimetres (Cartesian) and
 degrees (joint), as in Tables IV-V, and say so in their names (``_cm``, ``_deg``).
 Every sample counts equally (the paper's 1/N), so the signals should be
-sampled uniformly. Bad inputs raise :class:`~delta_pin.errors.InvalidInputError`.
+sampled uniformly. Bad arrays raise :class:`~delta_pin.errors.InvalidInputError`,
+bad scalars :class:`~delta_pin.errors.InvalidParameterError`.
 """
 
 from __future__ import annotations
@@ -24,9 +25,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import InvalidInputError
 from ..trajectory.cycle import CartesianTrajectory
 from ..typing import Array
+from ..validation import non_negative, positive, real, series
+from .jsonfile import json_ready
 
 __all__ = [
     "rmse_cartesian_cm",
@@ -56,48 +58,6 @@ _RAD_TO_DEG = 180.0 / math.pi
 _TIME_TOL = 1e-9  # [s], slack when comparing sample times with segment times
 
 
-# --------------------------------------------------------------------------------------
-# Validation
-
-
-def _signal(value: ArrayLike, name: str, n: int | None = None) -> Array:
-    """A finite (N, 3) array with N >= 1 (and N == n if given)."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(name, value, "expected real numbers of shape (N, 3)") from exc
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise InvalidInputError(name, value, f"expected shape (N, 3), got {arr.shape}")
-    if arr.shape[0] == 0:
-        raise InvalidInputError(name, value, "is empty (need at least one sample)")
-    if n is not None and arr.shape[0] != n:
-        raise InvalidInputError(name, value, f"has {arr.shape[0]} samples, t has {n}")
-    bad = ~np.isfinite(arr).all(axis=1)
-    if bad.any():
-        k = int(np.argmax(bad))
-        raise InvalidInputError(name, arr[k], f"must be finite (NaN or inf at sample {k})")
-    return arr
-
-
-def _time(value: ArrayLike) -> Array:
-    """A finite, strictly increasing (N,) array of times [s] with N >= 1."""
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError("t", value, "expected real times [s] of shape (N,)") from exc
-    if arr.ndim != 1:
-        raise InvalidInputError("t", value, f"expected shape (N,), got {arr.shape}")
-    if arr.shape[0] == 0:
-        raise InvalidInputError("t", value, "is empty (need at least one sample)")
-    if not np.isfinite(arr).all():
-        k = int(np.argmax(~np.isfinite(arr)))
-        raise InvalidInputError("t", value, f"must be finite (NaN or inf at sample {k})")
-    if (np.diff(arr) <= 0.0).any():
-        k = int(np.argmax(np.diff(arr) <= 0.0))
-        raise InvalidInputError("t", value, f"must be strictly increasing (sample {k + 1})")
-    return arr
-
-
 def _rms_norm(e: Array) -> float:
     return float(np.sqrt(np.mean(np.sum(e**2, axis=1))))
 
@@ -112,7 +72,7 @@ def rmse_cartesian_cm(e_x: ArrayLike) -> float:
     ``e_x`` is the Cartesian error [m], (N, 3); the result is converted to cm
     (Tables IV-V).
     """
-    return _rms_norm(_signal(e_x, "e_x")) * _M_TO_CM
+    return _rms_norm(series("e_x", e_x, 3)) * _M_TO_CM
 
 
 def rmse_joint_deg(e_q: ArrayLike) -> float:
@@ -121,7 +81,7 @@ def rmse_joint_deg(e_q: ArrayLike) -> float:
     Over the robot's three joints (the paper's e_q4 is a typo). ``e_q`` is the
     joint error [rad], (N, 3); the result is in degrees (Tables IV-V).
     """
-    return _rms_norm(_signal(e_q, "e_q")) * _RAD_TO_DEG
+    return _rms_norm(series("e_q", e_q, 3)) * _RAD_TO_DEG
 
 
 def improvement_percent(baseline: float, value: float) -> float:
@@ -130,30 +90,24 @@ def improvement_percent(baseline: float, value: float) -> float:
     As in Tables IV-V (e.g. PD 0.0239 cm, PD BSNN 0.0067 cm -> 71.97 %; the
     table's 71.81 % comes from unrounded RMSEs). Both must be finite, ``baseline > 0``.
     """
-    for name, v in (("baseline", baseline), ("value", value)):
-        if isinstance(v, bool) or not isinstance(v, (int, float, np.floating, np.integer)):
-            raise InvalidInputError(name, v, "must be a real number")
-        if not math.isfinite(float(v)):
-            raise InvalidInputError(name, v, "must be finite")
-    if baseline <= 0.0:
-        raise InvalidInputError("baseline", baseline, "must be > 0")
-    return 100.0 * (float(baseline) - float(value)) / float(baseline)
+    b = positive("baseline", baseline)
+    return 100.0 * (b - real("value", value)) / b
 
 
 def max_cartesian_error_cm(e_x: ArrayLike) -> float:
     """Largest Cartesian error norm max_k |e_x(k)| [cm] (``e_x`` in [m], (N, 3))."""
-    return float(np.linalg.norm(_signal(e_x, "e_x"), axis=1).max()) * _M_TO_CM
+    return float(np.linalg.norm(series("e_x", e_x, 3), axis=1).max()) * _M_TO_CM
 
 
 def max_joint_error_deg(e_q: ArrayLike) -> Array:
     """Largest absolute joint error per joint max_k |e_qi(k)| [deg], shape (3,)
     (``e_q`` in [rad], (N, 3))."""
-    return np.abs(_signal(e_q, "e_q")).max(axis=0) * _RAD_TO_DEG
+    return np.abs(series("e_q", e_q, 3)).max(axis=0) * _RAD_TO_DEG
 
 
 def torque_rms(tau: ArrayLike) -> Array:
     """RMS torque per joint sqrt(1/N sum_k tau_i(k)^2) [N m], shape (3,)."""
-    arr = _signal(tau, "tau")
+    arr = series("tau", tau, 3)
     return np.sqrt(np.mean(arr**2, axis=0))
 
 
@@ -231,11 +185,10 @@ def steady_state_errors(
     w = min(window, rest duration) [s] (default 50 ms). A rest the data does not
     reach gives NaN.
     """
-    tt = _time(t)
-    eq = _signal(e_q, "e_q", tt.shape[0])
-    ex = _signal(e_x, "e_x", tt.shape[0])
-    if not (math.isfinite(window) and window > 0.0):
-        raise InvalidInputError("window", window, "must be a finite duration > 0 [s]")
+    tt = series("t", t, increasing=True, unit="s")
+    eq = series("e_q", e_q, 3, length=tt.shape[0])
+    ex = series("e_x", e_x, 3, length=tt.shape[0])
+    window = positive("window", window, "s")
     nq = np.linalg.norm(eq, axis=1)
     nx = np.linalg.norm(ex, axis=1)
     out: list[RestError] = []
@@ -278,11 +231,10 @@ def settling_times(
     if the error is outside the band at the window's last sample, or the window
     holds no sample.
     """
-    tt = _time(t)
-    ex = _signal(e_x, "e_x", tt.shape[0])
-    for name, v in (("band", band), ("rel_band", rel_band)):
-        if not (math.isfinite(v) and v >= 0.0):
-            raise InvalidInputError(name, v, "must be finite and >= 0")
+    tt = series("t", t, increasing=True, unit="s")
+    ex = series("e_x", e_x, 3, length=tt.shape[0])
+    band = non_negative("band", band, "m")
+    rel_band = non_negative("rel_band", rel_band)
     nx = np.linalg.norm(ex, axis=1)
     timeline = cycle.timeline
     out: list[Settling] = []
@@ -317,20 +269,6 @@ def settling_times(
 # Bundle
 
 
-def _json_float(v: float) -> float | None:
-    return None if not math.isfinite(v) else float(v)
-
-
-def _json(value: Any) -> Any:
-    if isinstance(value, float):
-        return _json_float(value)
-    if isinstance(value, dict):
-        return {k: _json(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_json(v) for v in value]
-    return value
-
-
 @dataclass(frozen=True)
 class Metrics:
     """Tracking metrics of one run (see :func:`compute_metrics`).
@@ -361,7 +299,8 @@ class Metrics:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready dictionary (lists instead of tuples, NaN as ``None``)."""
-        return _json(asdict(self))
+        result: dict[str, Any] = json_ready(asdict(self))
+        return result
 
     def improvement_over(self, baseline: Metrics) -> dict[str, float]:
         """Improvement [%] of these RMSEs over a baseline run's (Tables IV-V):
@@ -401,11 +340,11 @@ def compute_metrics(
     Raises:
         InvalidInputError: mismatched shapes, empty arrays, NaN or inf.
     """
-    tt = _time(t)
+    tt = series("t", t, increasing=True, unit="s")
     n = tt.shape[0]
-    eq = _signal(e_q, "e_q", n)
-    ex = _signal(e_x, "e_x", n)
-    tq = None if tau is None else _signal(tau, "tau", n)
+    eq = series("e_q", e_q, 3, length=n)
+    ex = series("e_x", e_x, 3, length=n)
+    tq = None if tau is None else series("tau", tau, 3, length=n)
     return Metrics(
         rmse_cartesian_cm=rmse_cartesian_cm(ex),
         rmse_joint_deg=rmse_joint_deg(eq),
