@@ -87,8 +87,7 @@ def rmse_joint_deg(e_q: ArrayLike) -> float:
 def improvement_percent(baseline: float, value: float) -> float:
     """Improvement of ``value`` over ``baseline`` [%]: 100 (baseline - value) / baseline.
 
-    As in Tables IV-V (e.g. PD 0.0239 cm, PD BSNN 0.0067 cm -> 71.97 %; the
-    table's 71.81 % comes from unrounded RMSEs). Both must be finite, ``baseline > 0``.
+    As in Tables IV-V; both finite, ``baseline > 0``.
     """
     b = positive("baseline", baseline)
     return 100.0 * (b - real("value", value)) / b
