@@ -252,7 +252,9 @@ class CartesianTrajectory:
         q_d = IK(X), dq_d = J^-1 dX/dt, ddq_d = J^-1 (d2X/dt2 - dJ/dt dq_d) (Eq. 11
         inverted) with the analytic Jacobian; (3,) each for a scalar t, else (N, 3).
         """
-        x, dx, ddx = self.sample(t)
+        return self._joints(*self.sample(t))
+
+    def _joints(self, x: Array, dx: Array, ddx: Array) -> tuple[Array, Array, Array]:
         q = kinematics.inverse_kinematics(x, self.params)
         dq = kinematics.joint_velocity(q, dx, self.params)
         ddq = kinematics.joint_acceleration(q, dq, ddx, self.params)
@@ -268,7 +270,7 @@ class CartesianTrajectory:
         """Cartesian and joint references on :meth:`time_grid` in one vectorised pass."""
         t = self.time_grid(dt, t_end)
         x, dx, ddx = self.sample(t)
-        q, dq, ddq = self.joint_reference(t)
+        q, dq, ddq = self._joints(x, dx, ddx)
         payload = np.asarray(self.payload_active(t), dtype=bool)
         return SampledReference(t, float(dt), x, dx, ddx, q, dq, ddq, payload)
 
