@@ -28,6 +28,8 @@ __all__ = [
     "ViewerError",
     "RunFileError",
     "OptionalDependencyError",
+    "SweepSpecError",
+    "SweepEngineError",
 ]
 
 
@@ -256,6 +258,33 @@ class OptionalDependencyError(DeltaError, ImportError):
         self.package = package
         self.hint = hint or f"pip install {package}"
         super().__init__(f"{feature} needs the package '{package}': {self.hint}")
+
+
+class SweepSpecError(DeltaError, ValueError):
+    """A sweep specification is refused before any case runs.
+
+    Attributes:
+        where: the offending entry (``"grid.kp"``, ``"case 17: model_error.m_a"``, ...).
+        reason: what is wrong and what is valid.
+        n_cases: the number of cases the spec describes (``None`` when it cannot be counted).
+        source: the spec file (``None`` for a spec given as a mapping).
+    """
+
+    def __init__(
+        self, where: str, reason: str, n_cases: int | None = None, source: Any = None
+    ) -> None:
+        self.where = where
+        self.reason = reason
+        self.n_cases = n_cases
+        self.source = None if source is None else Path(source)
+        head = f"sweep spec {self.source}" if self.source is not None else "sweep spec"
+        count = "" if n_cases is None else f" (the spec describes {n_cases} cases)"
+        super().__init__(f"{head}: {where}: {reason}{count}")
+
+
+class SweepEngineError(DeltaError, RuntimeError):
+    """A sweep's engine or folder cannot go on: the Dask scheduler is unreachable, another
+    driver holds the output folder, ... (the finished cases stay recorded)."""
 
 
 def _is_arraylike(value: Any) -> bool:

@@ -1,0 +1,242 @@
+"""Running one case inside a worker: build the plant, the controller, the scenario and the
+(scaled) cycle from a :class:`~delta_pin.sweep.cases.Case`'s plain data, run the closed loop,
+and return one row of plain values (never objects: plants do not pickle).
+
+A case that diverges is a row with ``status = "diverged"``, the time and the reason, and the
+metrics of the run up to there; a case that raises is a row with ``status = "error"`` and the
+error's type and message. Only the worker's own death loses a case (the engine deals with it).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import socket
+import time
+import traceback
+from collections.abc import Mapping
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from .._version import __version__
+from .cases import Case, canonical_json, model_parameters, plant_dt, robot_time
+
+__all__ = ["run_case", "build_case", "scaled_cycle", "METRIC_COLUMNS"]
+
+#: The columns every row has, in the table's order (units in the names).
+METRIC_COLUMNS: tuple[str, ...] = (
+    "case_index",
+    "case_id",
+    "status",
+    "error_type",
+    "error",
+    "diverged",
+    "diverged_at_s",
+    "rmse_cartesian_cm",
+    "rmse_joint_deg",
+    "max_cartesian_error_cm",
+    "max_joint_error_1_deg",
+    "max_joint_error_2_deg",
+    "max_joint_error_3_deg",
+    "tau_rms_1_Nm",
+    "tau_rms_2_Nm",
+    "tau_rms_3_Nm",
+    "tau_max_1_Nm",
+    "tau_max_2_Nm",
+    "tau_max_3_Nm",
+    "robot_time_s",
+    "simulated_s",
+    "n_samples",
+    "closure_residual_m",
+    "wall_time_s",
+    "loop_wall_time_s",
+    "run_file",
+    "config_json",
+    "delta_pin_version",
+    "host",
+    "pid",
+    "finished_utc",
+)
+#: Columns that differ between two runs of the same case (machine, time); the rest must not.
+VOLATILE_COLUMNS: tuple[str, ...] = (
+    "wall_time_s",
+    "loop_wall_time_s",
+    "host",
+    "pid",
+    "finished_utc",
+)
+
+
+def scaled_cycle(cycle: Mapping[str, Any], speed_scale: float, always: bool) -> dict[str, Any]:
+    """The cycle with every duration divided by ``speed_scale`` (a quintic move of duration
+    T / s has s times the speed and s^2 times the acceleration along the same path), and the
+    payload flag on every segment when ``always``."""
+    out = dict(cycle)
+    segs = []
+    for seg in cycle["segments"]:
+        s = dict(seg)
+        s["duration"] = float(seg["duration"]) / speed_scale
+        if always:
+            s["payload"] = True
+        segs.append(s)
+    out["segments"] = segs
+    return out
+
+
+def build_case(case: Case) -> dict[str, Any]:
+    """The objects of a case: ``plant``, ``controller``, ``trajectory``, ``scenario``,
+    ``control_dt`` [s], ``duration`` [s] (or None), ``max_error`` [rad]."""
+    import controllers
+
+    from ..dynamics import Encoder, Friction, PaperModel, Payload
+    from ..sim import get_scenario, make_plant
+    from ..trajectory import cycle_from_dict
+
+    c = case.config
+    control_dt = 1.0 / c["control_rate_hz"]
+    dt = plant_dt(c)
+    traj = cycle_from_dict(
+        scaled_cycle(case.cycle, c["speed_scale"], c["payload_schedule"] == "always"),
+        check=False,  # the path was checked when the sweep was planned; s does not move it
+    )
+    scenario = get_scenario(c["scenario"])
+    if scenario.payload is not None and c["payload_mass_kg"] is not None:
+        p, m = scenario.payload, float(c["payload_mass_kg"])
+        # the same body with another mass: inertia scales with it
+        k = m / p.mass
+        inertia = tuple((r[0] * k, r[1] * k, r[2] * k) for r in p.inertia)
+        scenario = scenario.with_payload(Payload(m, p.com, inertia))
+    if c["plant"] == "mujoco":
+        from ..dynamics.mujoco_plant import MujocoPlant
+
+        plant: Any = MujocoPlant(dt=dt)
+    else:
+        resolution = c["encoder.resolution_rad"]
+        if c["encoder.bits"] is not None:
+            resolution = 2.0 * math.pi / 2.0 ** c["encoder.bits"]
+        noise, vnoise = c["encoder.noise_rad"], c["encoder.velocity_noise_rad_s"]
+        encoder = (
+            Encoder(resolution, noise, vnoise, seed=c["seed"])
+            if resolution is not None or noise > 0.0 or vnoise > 0.0
+            else None
+        )
+        friction = Friction(
+            viscous=c["friction.viscous_Nms_rad"],
+            coulomb=c["friction.coulomb_Nm"],
+            smoothing=c["friction.smoothing_rad_s"],
+            passive_viscous=c["friction.passive_viscous_Nms_rad"],
+        )
+        plant = make_plant(
+            c["plant"],
+            dt=dt,
+            integrator=c["integrator"],
+            mass_model=c["mass_model"],
+            friction=friction if friction.active else None,
+            encoder=encoder,
+            torque_limit=c["torque_limit_Nm"],
+        )
+    options = {k.partition(".")[2]: v for k, v in c.items() if k.startswith("controller_options.")}
+    controller = controllers.make_controller(
+        c["controller"], PaperModel(model_parameters(c)), dt=control_dt, **options
+    )
+    return {
+        "plant": plant,
+        "controller": controller,
+        "trajectory": traj,
+        "scenario": scenario,
+        "control_dt": control_dt,
+        "duration": c["duration_s"],
+        "max_error": c["max_error_rad"],
+    }
+
+
+def run_case(case: Case, runs_dir: str | None = None) -> dict[str, Any]:
+    """Run ``case`` and return its row (plain values; see :data:`METRIC_COLUMNS` plus one
+    column per knob). ``runs_dir``: also write ``<runs_dir>/<case_id>.npz`` (the run's replay
+    arrays, :meth:`~delta_pin.sim.RunResult.write_npz`). Never raises for the case's own
+    failures: they are rows."""
+    from ..errors import SimulationDivergedError
+    from ..sim import run_closed_loop
+
+    t0 = time.perf_counter()
+    row: dict[str, Any] = dict.fromkeys(METRIC_COLUMNS)
+    row.update(case_index=case.index, case_id=case.case_id, status="ok", diverged=False)
+    cycle_duration = sum(float(s["duration"]) for s in case.cycle["segments"])
+    row["robot_time_s"] = robot_time(case.config, cycle_duration)
+    result = None
+    try:
+        parts = build_case(case)
+        try:
+            result = run_closed_loop(
+                parts["plant"],
+                parts["controller"],
+                parts["trajectory"],
+                parts["scenario"],
+                parts["control_dt"],
+                duration=parts["duration"],
+                name=case.case_id,
+                max_error=parts["max_error"],
+            )
+        except SimulationDivergedError as exc:
+            result = exc.partial
+            row.update(status="diverged", diverged=True, diverged_at_s=exc.time, error=exc.reason)
+            row["error_type"] = type(exc).__name__
+        if result is not None:
+            _metrics(row, result)
+            if runs_dir is not None and len(result) > 0:
+                path = Path(runs_dir) / f"{case.case_id}.npz"
+                result.write_npz(path)
+                row["run_file"] = f"{Path(runs_dir).name}/{path.name}"
+    except Exception as exc:  # a case that raises is a row, never the end of the sweep
+        row.update(status="error", error_type=type(exc).__name__, error=_message(exc))
+    row["wall_time_s"] = time.perf_counter() - t0
+    for key, value in case.config.items():
+        row[key] = value
+    row.update(
+        config_json=canonical_json(dict(case.config)),
+        delta_pin_version=__version__,
+        host=socket.gethostname(),
+        pid=os.getpid(),
+        finished_utc=datetime.now(timezone.utc).isoformat(timespec="milliseconds"),
+    )
+    return row
+
+
+def _message(exc: BaseException) -> str:
+    text = str(exc) or repr(exc)
+    if not isinstance(exc, Exception) or type(exc).__module__.startswith("delta_pin"):
+        return text
+    tb = traceback.extract_tb(exc.__traceback__)
+    where = f" (at {tb[-1].filename}:{tb[-1].lineno})" if tb else ""
+    return text + where
+
+
+def _metrics(row: dict[str, Any], result: Any) -> None:
+    """The run's metrics into ``row``; a partial run whose metrics cannot be computed keeps
+    them empty."""
+    row["n_samples"] = len(result)
+    row["simulated_s"] = float(result.t[-1]) if len(result) else 0.0
+    row["loop_wall_time_s"] = float(result.wall_time)
+    row["closure_residual_m"] = result.closure_residual
+    if len(result) < 1:
+        return
+    try:
+        m = result.metrics
+    except Exception as exc:  # e.g. a partial run ending on non-finite samples
+        if row["error"] is None:
+            row["error"] = f"metrics: {exc}"
+        return
+    row["rmse_cartesian_cm"] = m.rmse_cartesian_cm
+    row["rmse_joint_deg"] = m.rmse_joint_deg
+    row["max_cartesian_error_cm"] = m.max_cartesian_error_cm
+    for i in range(3):
+        row[f"max_joint_error_{i + 1}_deg"] = float(m.max_joint_error_deg[i])
+        if m.torque_rms is not None and m.torque_max is not None:
+            row[f"tau_rms_{i + 1}_Nm"] = float(m.torque_rms[i])
+            row[f"tau_max_{i + 1}_Nm"] = float(m.torque_max[i])
+    for rest in m.steady_state:
+        label = rest.name or f"segment{rest.index}"
+        ok = rest.n_samples > 0
+        row[f"rest_{label}_joint_error_deg"] = rest.joint_error_deg if ok else None
+        row[f"rest_{label}_cartesian_error_cm"] = rest.cartesian_error_cm if ok else None

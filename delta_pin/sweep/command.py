@@ -1,0 +1,90 @@
+"""``delta-pin sweep SPEC.toml --out DIR``: the command line of a sweep.
+
+:func:`add_parser` declares the sub-command on the ``delta-pin`` parser's sub-parsers and
+returns :func:`run`, which raises :class:`~delta_pin.errors.DeltaError` for bad input (the
+command line prints it on one line and exits with 1). Heavy modules are imported in
+:func:`run` only, so ``--help`` stays fast.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Callable
+from pathlib import Path
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> Callable[[argparse.Namespace], int]:
+    """Declare ``sweep`` on ``subparsers``; returns its runner (:func:`run`)."""
+    p = subparsers.add_parser(
+        "sweep",
+        help="run many closed-loop cases from a TOML spec on a process pool or a Dask cluster",
+        description=(
+            "Run every case of a sweep spec (a grid and/or seeded random samples over the "
+            "controller and its options, the plant, the scenario and payload, model errors, "
+            "encoders, friction, the cycle's speed, the control rate and seeds; see "
+            "examples/sweep-small.toml) and write one row per case as it finishes to "
+            "DIR/rows.jsonl, then DIR/results.parquet and DIR/manifest.json. Running it again "
+            "into the same DIR skips the finished cases."
+        ),
+    )
+    p.add_argument("spec", type=Path, metavar="SPEC.toml", help="the sweep spec (TOML)")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="the results folder")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="worker processes (default: the CPUs; with --engine dask and no --address, the "
+        "size of a local Dask cluster)",
+    )
+    p.add_argument(
+        "--engine",
+        choices=("local", "dask"),
+        default="local",
+        help="local: a process pool (default); dask: a Dask cluster (pip install "
+        "'delta-pin[dask]')",
+    )
+    p.add_argument(
+        "--address",
+        default=None,
+        metavar="tcp://HOST:PORT",
+        help="the Dask scheduler to use (start workers with --nthreads 1)",
+    )
+    p.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="check the spec, print the case count and a wall-time estimate, run nothing",
+    )
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return run
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run (or with ``--dry-run`` estimate) the sweep that ``args`` describe."""
+    from ..errors import InvalidParameterError
+    from .driver import estimate, run_sweep
+    from .spec import load_spec
+
+    if args.workers is not None and args.workers < 1:
+        raise InvalidParameterError("--workers", args.workers, "an integer >= 1")
+    if args.address is not None and args.engine != "dask":
+        raise InvalidParameterError("--address", args.address, "needs --engine dask")
+    spec = load_spec(args.spec)
+    if args.dry_run:
+        print(estimate(spec, args.out, args.workers).summary())
+        return 0
+    report = run_sweep(
+        spec,
+        args.out,
+        args.workers,
+        args.engine,
+        args.address,
+        progress=not args.no_progress,
+    )
+    print(report.summary())
+    for path in report.files.values():
+        print(f"wrote {path}", file=sys.stdout)
+    return 0

@@ -1,0 +1,42 @@
+"""Running one recorded case again: its configuration is in its row (``config_json``) and its
+cycle in the folder's manifest, and a case is deterministic (seeded), so the run comes back
+sample for sample."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from ..errors import InvalidParameterError
+from .case import build_case
+from .cases import Case
+from .store import MANIFEST, read_rows
+
+__all__ = ["replay_case"]
+
+
+def replay_case(out: str | Path, case_id: str) -> Any:
+    """Run the case ``case_id`` of the sweep folder ``out`` again; returns its
+    :class:`~delta_pin.sim.RunResult` (a diverged case raises its
+    :class:`~delta_pin.errors.SimulationDivergedError`, with ``partial``)."""
+    from ..sim import run_closed_loop
+
+    folder = Path(out)
+    row = next((r for r in read_rows(folder / "rows.jsonl") if r["case_id"] == case_id), None)
+    if row is None:
+        raise InvalidParameterError("case_id", case_id, f"a case recorded in {folder}")
+    manifest = json.loads((folder / MANIFEST).read_text(encoding="utf-8"))
+    config = json.loads(row["config_json"])
+    cycle = manifest["cycles"][config["cycle"]]["data"]
+    parts = build_case(Case(int(row["case_index"]), case_id, config, cycle))
+    return run_closed_loop(
+        parts["plant"],
+        parts["controller"],
+        parts["trajectory"],
+        parts["scenario"],
+        parts["control_dt"],
+        duration=parts["duration"],
+        name=case_id,
+        max_error=parts["max_error"],
+    )
