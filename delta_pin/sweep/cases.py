@@ -89,7 +89,7 @@ class Plan:
     ids: list[str]
     cycles: dict[str, dict[str, Any]]  # label -> {"sha256", "data"}
     robot_time_s: float
-    groups: dict[tuple[str, str], dict[str, float]]
+    groups: dict[tuple[str, str, str], dict[str, float]]  # (plant, integrator, controller)
 
     @property
     def n_cases(self) -> int:
@@ -121,7 +121,7 @@ def plan_cases(spec: SweepSpec) -> Plan:
     ids: list[str] = []
     seen: dict[str, int] = {}
     total = 0.0
-    groups: dict[tuple[str, str], dict[str, float]] = {}
+    groups: dict[tuple[str, str, str], dict[str, float]] = {}
     durations = {label: _cycle_duration(c["data"]) for label, c in cycles.items()}
     for index, config in enumerate(_configs(spec, cycles)):
         checker.check(index, config)
@@ -138,9 +138,8 @@ def plan_cases(spec: SweepSpec) -> Plan:
         ids.append(cid)
         t = robot_time(config, durations[config["cycle"]])
         total += t
-        g = groups.setdefault(
-            (config["plant"], config["integrator"]), {"cases": 0, "robot_time_s": 0, "steps": 0}
-        )
+        key = (config["plant"], config["integrator"], config["controller"])
+        g = groups.setdefault(key, {"cases": 0, "robot_time_s": 0, "steps": 0})
         g["cases"] += 1
         g["robot_time_s"] += t
         g["steps"] += t / plant_dt(config)

@@ -243,7 +243,8 @@ class Estimate:
             f"{self.n_cases} cases ({self.done} already done, {todo} to run), "
             f"{self.robot_time_s:.1f} s of robot time",
             f"estimated wall time {_duration(self.wall_s)} on {self.workers} workers "
-            "(probe of each plant on this machine, scaled by robot time / plant step)",
+            "(a probe of each plant and controller on this machine, scaled by robot time / "
+            "plant step, plus a worker's start)",
         ]
         for key, p in self.probe.items():
             lines.append(
@@ -266,10 +267,10 @@ def estimate(
     out: str | Path | None = None,
     workers: int | None = None,
 ) -> Estimate:
-    """Count the cases (and those already done in ``out``) and estimate the wall time: each
-    (plant, integrator) of the spec is probed by running its first case for 0.1 and 0.3 s of
-    robot time in this process; the difference gives the cost of a plant step, the rest the
-    set-up of a case."""
+    """Count the cases (and those already done in ``out``) and estimate the wall time on
+    ``workers``: the first case of each (plant, integrator, controller) runs for 0.1 and 0.3 s
+    of robot time in this process (the difference gives the cost of a plant step, the rest the
+    set-up of a case), and one fresh interpreter times a worker's start."""
     plan = plan_cases(as_spec(spec))
     done = 0
     if out is not None and (Path(out) / "rows.jsonl").is_file():
@@ -277,9 +278,10 @@ def estimate(
 
         ids = set(plan.ids)
         done = len({r["case_id"] for r in read_rows(Path(out) / "rows.jsonl")} & ids)
-    first: dict[tuple[str, str], Case] = {}
+    first: dict[tuple[str, str, str], Case] = {}
     for case in plan.cases():
-        first.setdefault((case.config["plant"], case.config["integrator"]), case)
+        c = case.config
+        first.setdefault((c["plant"], c["integrator"], c["controller"]), case)
         if len(first) == len(plan.groups):
             break
     total = 0.0
@@ -291,14 +293,29 @@ def estimate(
         setup = max(0.0, short[0] - per_step * short[1])
         g = plan.groups[key]
         total += g["cases"] * setup + g["steps"] * per_step
-        probe[f"{key[0]}/{key[1]}"] = {
+        probe["/".join(key)] = {
             "cases": g["cases"],
             "per_step_us": per_step * 1e6,
             "setup_s": setup,
         }
     n = default_workers() if workers is None else workers
     todo_share = (plan.n_cases - done) / plan.n_cases if plan.n_cases else 0.0
-    return Estimate(plan.n_cases, done, plan.robot_time_s, n, total * todo_share / n, probe)
+    wall = total * todo_share / n + (_worker_start() if done < plan.n_cases else 0.0)
+    return Estimate(plan.n_cases, done, plan.robot_time_s, n, wall, probe)
+
+
+def _worker_start() -> float:
+    """Seconds for a fresh interpreter to import what a worker needs."""
+    import subprocess
+
+    t0 = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-c", "import controllers, delta_pin.sweep.case"],
+        check=False,
+        capture_output=True,
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])},
+    )
+    return time.perf_counter() - t0
 
 
 def _probe(case: Case, duration: float) -> tuple[float, int]:

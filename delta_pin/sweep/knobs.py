@@ -176,7 +176,7 @@ _KNOBS: tuple[Knob, ...] = (
         "max_error_rad",
         0.5,
         lambda n, v: positive(n, v, "rad"),
-        "divergence threshold on |q_d - q| [rad]",
+        "divergence threshold on the norm of q_d - q [rad]",
     ),
     Knob(
         "torque_limit_Nm",
