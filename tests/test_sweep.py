@@ -43,18 +43,19 @@ from delta_pin.sweep.store import SweepStore, read_rows, rows_table
 ROOT = Path(__file__).resolve().parent.parent
 EXAMPLE = ROOT / "examples" / "sweep-small.toml"
 
-#: 12 short cases; the 40x-speed ones diverge (accelerations x 1600), so both kinds of row
-#: are compared between the engines.
+#: 12 short cases; those limited to 0.5 N m cannot hold the arms against gravity and diverge,
+#: so both kinds of row are compared between the engines.
 FAST_TOML = """
 [sweep]
 name = "fast"
 [base]
 plant = "simplified"
 scenario = 2
-duration_s = 0.3
+speed_scale = 4.0
+duration_s = 0.5
 [grid]
 controller = ["pd", "pd-bsnn"]
-speed_scale = [4.0, 40.0]
+torque_limit_Nm = [100.0, 0.5]
 [random]
 samples = 3
 seed = 7
@@ -298,8 +299,8 @@ def pool_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 def test_pool_writes_every_row_once_and_a_rerun_skips_them(pool_run: dict[str, Any]) -> None:
     out, report, rows = pool_run["out"], pool_run["report"], pool_run["rows"]
     assert report.ran == 12 and report.counts["finished"] == 12
-    statuses = {(r["speed_scale"], r["status"]) for r in rows}
-    assert statuses == {(4.0, "ok"), (40.0, "diverged")}
+    statuses = {(r["torque_limit_Nm"], r["status"]) for r in rows}
+    assert statuses == {(100.0, "ok"), (0.5, "diverged")}
     assert len({r["case_id"] for r in rows}) == 12
     table = load_results(out)
     import pyarrow.parquet as pq
@@ -459,6 +460,8 @@ def test_sigkill_of_a_worker_reruns_its_cases(pool_run: dict[str, Any], tmp_path
         assert proc.wait(120) == 0, proc.stderr.read() if proc.stderr else ""
     finally:
         stop(proc)
+    session = json.loads((out / "manifest.json").read_text())["sessions"][-1]
+    assert session["restarts"] >= 1 and session["ran"] == 12  # the pool was rebuilt
     rows = read_rows(out / "rows.jsonl")
     assert len(rows) == 12 and stable(rows) == stable(pool_run["rows"])
 

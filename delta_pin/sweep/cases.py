@@ -219,6 +219,11 @@ class _Checker:
         self.models: dict[tuple[Any, ...], str | None] = {}
         self.controllers: dict[tuple[Any, ...], str | None] = {}
         self.mujoco: str | None = None
+        given = sorted({*spec.base, *spec.grid, *spec.random})
+        self.error_keys = [k for k in given if k.startswith("model_error.")]
+        options = [k for k in given if k.startswith("controller_options.")]
+        self.drawn = [k for k in options if k in spec.random]
+        self.fixed = [k for k in options if k not in spec.random]
 
     def fail(self, index: int, where: str, reason: str) -> SweepSpecError:
         return SweepSpecError(f"case {index}: {where}", reason, self.n, self.spec.source)
@@ -281,9 +286,9 @@ class _Checker:
             )
 
     def _check_model(self, index: int, c: dict[str, Any]) -> None:
-        errors = tuple(sorted((k, v) for k, v in c.items() if k.startswith("model_error.")))
-        if not errors:
+        if not self.error_keys:
             return
+        errors = tuple(c[k] for k in self.error_keys)
         if errors not in self.models:
             try:
                 model_parameters(c)
@@ -297,11 +302,10 @@ class _Checker:
 
     def _check_controller(self, index: int, c: dict[str, Any]) -> None:
         """Each distinct controller set-up is built once; a drawn option at its range's ends."""
-        opts = {k.partition(".")[2]: v for k, v in c.items() if k.startswith("controller_options.")}
-        drawn = sorted(k for k in opts if f"controller_options.{k}" in self.spec.random)
-        fixed = tuple(sorted((k, _freeze(v)) for k, v in opts.items() if k not in drawn))
-        key = (c["controller"], fixed, tuple(drawn))
+        key = (c["controller"], *(_freeze(c[k]) for k in self.fixed))
         if key not in self.controllers:
+            opts = {k.partition(".")[2]: c[k] for k in self.fixed + self.drawn}
+            drawn = [k.partition(".")[2] for k in self.drawn]
             self.controllers[key] = self._build(c["controller"], opts, drawn)
         if self.controllers[key] is not None:
             raise self.fail(index, "controller_options", str(self.controllers[key]))

@@ -176,7 +176,8 @@ def run_cases(
             status = "complete"
         finally:
             bar.close()
-            session.update(ended_utc=_now(), ran=ran, wall_s=time.perf_counter() - t0)
+            session.update(engine.describe(), ended_utc=_now(), ran=ran)
+            session["wall_s"] = time.perf_counter() - t0
             session["status"] = status
             table = store.consolidate()
             manifest(status if store.counts(plan.n_cases)["remaining"] else "complete")
@@ -236,6 +237,7 @@ class Estimate:
     workers: int
     wall_s: float
     probe: dict[str, dict[str, float]]
+    worker_start_s: float = 0.0
 
     def summary(self) -> str:
         todo = self.n_cases - self.done
@@ -244,7 +246,7 @@ class Estimate:
             f"{self.robot_time_s:.1f} s of robot time",
             f"estimated wall time {_duration(self.wall_s)} on {self.workers} workers "
             "(a probe of each plant and controller on this machine, scaled by robot time / "
-            "plant step, plus a worker's start)",
+            f"plant step, plus {self.worker_start_s:.1f} s for a worker to start)",
         ]
         for key, p in self.probe.items():
             lines.append(
@@ -300,8 +302,9 @@ def estimate(
         }
     n = default_workers() if workers is None else workers
     todo_share = (plan.n_cases - done) / plan.n_cases if plan.n_cases else 0.0
-    wall = total * todo_share / n + (_worker_start() if done < plan.n_cases else 0.0)
-    return Estimate(plan.n_cases, done, plan.robot_time_s, n, wall, probe)
+    start = _worker_start() if done < plan.n_cases else 0.0
+    wall = total * todo_share / n + start
+    return Estimate(plan.n_cases, done, plan.robot_time_s, n, wall, probe, start)
 
 
 def _worker_start() -> float:

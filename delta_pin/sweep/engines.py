@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import time
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -82,10 +83,16 @@ class LocalEngine:
             "engine": self.name,
             "workers": self._workers,
             "start_method": self.context.get_start_method(),
+            "restarts": self.restarts,
         }
 
     def _pool(self) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(self._workers, mp_context=self.context)
+        return ProcessPoolExecutor(
+            self._workers,
+            mp_context=self.context,
+            initializer=_watch_parent,
+            initargs=(os.getpid(),),
+        )
 
     def map_unordered(
         self, fn: Callable[..., Any], items: Iterable[Any], args: tuple[Any, ...], lost: Lost
@@ -149,6 +156,20 @@ class LocalEngine:
 
     def close(self) -> None:
         pass
+
+
+def _watch_parent(parent: int, period: float = 0.5) -> None:
+    """In a pool's worker: end the process when the driver is gone (a killed driver would
+    otherwise leave its workers waiting forever on the task queue, whose write end they hold
+    too)."""
+    import threading
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(period)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="delta-pin-watch-parent", daemon=True).start()
 
 
 def _stop(pool: ProcessPoolExecutor) -> None:
