@@ -32,6 +32,7 @@ from .robot.model import DeltaModel
 from .robot.parameters import GRAVITY, DeltaParameters
 from .sim import SCENARIOS, RunResult, Scenario, make_plant, metrics, run_closed_loop, simulate
 from .sim.metrics import Metrics, compute_metrics
+from .sweep import run_sweep
 from .trajectory import (
     CartesianTrajectory,
     CycleFormatError,
@@ -91,6 +92,7 @@ __all__ = [
     "make_plant",
     "run_closed_loop",
     "simulate",
+    "run_sweep",
     "reproduce",
     "study",
     "DeltaViewer",

@@ -574,6 +574,12 @@ def _run_play(args: argparse.Namespace) -> int:
     return 0
 
 
+def _add_sweep(sub: argparse._SubParsersAction) -> Runner:
+    from .sweep.command import add_parser
+
+    return add_parser(sub)
+
+
 _COMMANDS: tuple[Callable[[argparse._SubParsersAction], Runner], ...] = (
     _add_urdf,
     _add_kinematics,
@@ -581,6 +587,7 @@ _COMMANDS: tuple[Callable[[argparse._SubParsersAction], Runner], ...] = (
     _add_reproduce,
     _add_simulate,
     _add_play,
+    _add_sweep,
 )
 
 

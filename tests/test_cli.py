@@ -12,7 +12,15 @@ from delta_pin.cli import build_parser, main
 
 def test_every_command_has_help_for_every_option(capsys: pytest.CaptureFixture[str]) -> None:
     parser, runners = build_parser()
-    assert {"urdf", "kinematics", "compare-models", "reproduce", "simulate", "play"} <= set(runners)
+    assert {
+        "urdf",
+        "kinematics",
+        "compare-models",
+        "reproduce",
+        "simulate",
+        "play",
+        "sweep",
+    } <= set(runners)
     for name in runners:
         with pytest.raises(SystemExit) as info:
             main([name, "--help"])
