@@ -28,6 +28,7 @@ from .errors import (
 from .paper.reproduce import reproduce, study
 from .robot import kinematics
 from .robot.files import model_dir, model_files
+from .robot.load import load
 from .robot.model import DeltaModel
 from .robot.parameters import GRAVITY, DeltaParameters
 from .sim import metrics
@@ -63,6 +64,7 @@ __all__ = [
     "DeltaParameters",
     "GRAVITY",
     "DeltaModel",
+    "load",
     "model_dir",
     "model_files",
     "PaperModel",

@@ -19,6 +19,7 @@ __all__ = [
     "positive_or_none",
     "positive_int",
     "vector",
+    "rows",
     "choice",
     "choices",
     "known_keys",
@@ -97,6 +98,28 @@ def vector(name: str, value: Any, size: int = 3, unit: str = "") -> Array:
     if not np.isfinite(arr).all():
         raise InvalidInputError(name, arr, valid)
     return arr
+
+
+def rows(name: str, value: Any, size: int = 3, unit: str = "") -> tuple[Array, bool]:
+    """One vector (size,) or a batch (N, size) of finite numbers: the batch as a float64 array
+    (N, size), and whether a single vector was given."""
+    u = f" [{unit}]" if unit else ""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidInputError(name, _shown(value), f"shape ({size},) or (N, {size}){u}") from exc
+    single = arr.shape == (size,)
+    if not (single or (arr.ndim == 2 and arr.shape[1] == size)):
+        raise InvalidInputError(
+            name, arr, f"expected shape ({size},) or (N, {size}){u}, got {arr.shape}"
+        )
+    batch = arr[None, :] if single else arr
+    bad = ~np.isfinite(batch).all(axis=1)
+    if bad.any():
+        k = int(np.argmax(bad))
+        where = "" if single else f" at batch index {k}"
+        raise InvalidInputError(name, batch[k], f"must be finite (NaN or inf{where})")
+    return batch, single
 
 
 def choice(name: str, value: Any, valid: Iterable[Any]) -> Any:

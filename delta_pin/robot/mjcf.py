@@ -1,63 +1,12 @@
-"""The Delta as an MJCF file (MuJoCo's format), generated from :class:`DeltaParameters`.
+"""The MJCF writer (MuJoCo's format) and Pinocchio's reading of the file back.
 
-The same mechanism as ``delta.urdf`` + ``delta.yaml`` (:mod:`delta_pin.description`):
-same joints (names, axes, zero configuration), same masses and inertias, the motor
-rotor inertia I_act as the motors' ``armature``, and the six platform ball joints as
-``<equality><connect>`` constraints. The file is read by MuJoCo and by Pinocchio's
-MJCF parser (``pin.buildModelAndConstraintsFromMJCF``,
-``pin.buildModelAndLegacyConstraintsFromMJCF``); both must see the same robot, which
-fixes the layout:
-
-- One root body. Pinocchio parses only the first body under ``<worldbody>``, so the
-  whole robot hangs in ``base_link`` (fixed to the world): the three arms and, beside
-  them, the platform.
-- No massless bodies. MuJoCo refuses a moving body without mass, so the URDF's dummy
-  links are merged: each rod carries its universal joint as two hinges in one body
-  (``elbow_i{a,b}_1`` about the chain tangent, then ``elbow_i{a,b}_2`` about the rod's
-  cross axis; in MuJoCo, as in the URDF, the second axis turns with the first), and the
-  platform carries ``platform_x, _y, _z`` (slides) and ``platform_rx, _ry, _rz``
-  (hinges) in one body, in the URDF's order. Frames the URDF has as fixed dummy links
-  (``rod_*_tip``, ``platform_ball_*``) are ``<site>`` s.
-- The platform's orientation: three hinges rather than a ball joint. They are the
-  URDF's joints, so the MJCF and the URDF have the same 21 coordinates with the same
-  meaning and can be compared joint by joint; a ball joint would have a quaternion
-  (nq = 4, nv = 3) and another zero. Their gimbal singularity (platform_ry = +-90
-  degrees) is far from the Delta's motion: the parallelograms keep the platform level.
-- Pinocchio reads a body with several joints as one ``JointModelComposite`` named
-  ``Composite_<first joint>``; :func:`pinocchio_coordinate_names` recovers the names
-  of its coordinates from the file.
-- The zero configuration is assembled (arms horizontal, platform at (0, 0, z0)), as in
-  the URDF. Both MuJoCo and Pinocchio compute a ``connect``'s point on ``body2`` from
-  the pose written in the file, so it must be closed there.
-- Inertias are explicit ``<inertial>`` s (``inertiafromgeom="false"``): the geoms are
-  drawings only (primitives: boxes, cylinders, spheres) and carry no mass. The base
-  has a zero ``<inertial>`` (it is welded to the world; Pinocchio needs the element).
-- No contacts: ``<flag contact="disable"/>`` and ``contype = conaffinity = 0`` on every
-  geom. The robot is simulated without collisions.
-- Motors: a ``<motor>`` actuator per motor joint (gear 1, no control range, so
-  ``ctrl`` is the joint torque [N m]).
-
-Solver settings written in the file (:data:`DEFAULT_TIMESTEP`, :data:`DEFAULT_SOLREF`,
-:data:`DEFAULT_SOLIMP`). MuJoCo's constraints are soft: it drives each closure error r
-with a reference acceleration -b dr/dt - k r (a Baumgarte stabilisation) and lets it
-be violated in proportion to (1 - d) / d, d the impedance. The defaults make the
-closures as stiff as MuJoCo allows so that it agrees with Pinocchio's rigid
-constrained dynamics (``tests/test_mjcf.py``, a PD-held pick-and-place: 2e-10 rad with
-Pinocchio's Baumgarte gains set to MuJoCo's reference dynamics, 3e-9 rad with
-:class:`~delta_pin.plant.FullPlant`'s defaults):
-
-- ``timestep = 1e-4`` s with ``integrator = "RK4"``;
-- ``solref = "0.0002 1"``: time constant 2e-4 s (2 x timestep, the smallest MuJoCo
-  accepts before it clamps it: its ``refsafe``), damping ratio 1 (critical), i.e.
-  b = 2 / (dmax tc) ~ 1e4 1/s and k = 1 / (dmax tc)^2 ~ 2.5e7 1/s^2. The time-constant
-  form stays stable if the timestep is raised (MuJoCo raises tc with it); the direct
-  form ``"-1e8 -2e4"`` diverges at a timestep of 5e-4 s;
-- ``solimp = "0.9999 0.9999 0.001 0.5 2"``: the largest impedance MuJoCo accepts,
-  independent of the violation.
-
-Softer values (MuJoCo's defaults, ``solref = "0.02 1"``, ``solimp = "0.9 0.95 0.001"``)
-move the joints by about 1e-4 rad from the rigid solution.
-:class:`~delta_pin.mujoco_plant.MujocoPlant` can override all three.
+The mechanism of ``delta.urdf`` + ``delta.yaml``: the same 21 joints (names, axes, assembled
+zero configuration), masses and inertias, the rotor inertia I_act as the motors' ``armature``,
+the six platform ball joints as ``<equality><connect>``, a ``<motor>`` per motor (``ctrl`` is
+the torque [N m]), no contacts. The layout that MuJoCo and Pinocchio's MJCF parser both read
+(one root body, no massless body, the platform's three slides and three hinges in one body)
+and the stiff solver settings (:data:`DEFAULT_TIMESTEP`, :data:`DEFAULT_SOLREF`,
+:data:`DEFAULT_SOLIMP`) are argued in the README ("The Delta in other tools").
 """
 
 from __future__ import annotations
@@ -65,27 +14,27 @@ from __future__ import annotations
 import math
 import tempfile
 import xml.etree.ElementTree as ET
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import ModelFileError
 from ..files import write_text_atomic
-from .description import (
+from .bodies import (
     ARM_HEIGHT,
     ARM_WIDTH,
     BASE_THICKNESS,
-    CHAINS,
-    NAMES,
-    PLATFORM_JOINTS,
+    COLORS,
     PLATFORM_THICKNESS,
-    SIDES,
     arm_inertia,
     platform_inertia,
     rod_hang_angle,
+    rod_inertia,
 )
 from .files import model_files
-from .kinematics import AZIMUTHS
+from .generated import header, number
+from .naming import AZIMUTHS, CHAINS, NAMES, PLATFORM_JOINTS, SIDES
 from .parameters import DeltaParameters
 
 __all__ = [
@@ -112,24 +61,14 @@ DEFAULT_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 #: Prefix of the names Pinocchio gives a body's several joints merged into one.
 COMPOSITE_PREFIX = "Composite_"
 
-_COLORS = {
-    "grey": (0.6, 0.6, 0.62, 1.0),
-    "blue": (0.15, 0.35, 0.75, 1.0),
-    "silver": (0.85, 0.85, 0.85, 1.0),
-    "orange": (0.95, 0.55, 0.1, 1.0),
-    "dark": (0.2, 0.2, 0.2, 1.0),
-}
 _SITE_SIZE = 0.004  # [m] drawn radius of the sites (frames of the closures)
 
 
 def _num(value: float) -> str:
-    """A number for the file: 15 significant digits (the text does not change with the
-    last bits of a platform's libm), no negative zero."""
-    text = f"{float(value):.15g}"
-    return "0" if text == "-0" else text
+    return number(value)
 
 
-def _vec(values) -> str:
+def _vec(values: Iterable[float]) -> str:
     return " ".join(_num(v) for v in values)
 
 
@@ -144,14 +83,12 @@ def _quat_y(angle: float) -> tuple[float, float, float, float]:
 
 
 def _header(params: DeltaParameters) -> str:
-    values = ", ".join(f"{k}={v:g}" for k, v in params.to_dict().items())
-    return (
-        " Generated by delta-pin (delta-pin urdf) from DeltaParameters; do not edit by hand.\n"
-        f"     Parameters: {values}\n"
-        "     The mechanism of delta.urdf + delta.yaml: same joints, masses, inertias\n"
-        "     (armature = motor rotor inertia), the six ball joints as <connect>.\n"
-        "     Written in the assembled zero configuration. Units: SI (m, kg, s, rad). "
-    )
+    lines = header(params) + [
+        "The mechanism of delta.urdf + delta.yaml: same joints, masses, inertias",
+        "(armature = motor rotor inertia), the six ball joints as <connect>.",
+        "Written in the assembled zero configuration. Units: SI (m, kg, s, rad).",
+    ]
+    return " " + "\n     ".join(lines) + " "
 
 
 def build_mjcf(params: DeltaParameters | None = None, name: str = "delta") -> ET.Element:
@@ -184,7 +121,7 @@ def build_mjcf(params: DeltaParameters | None = None, name: str = "delta") -> ET
     sub(default, "site", type="sphere", size=_num(_SITE_SIZE), rgba="0.9 0.1 0.1 1")
 
     asset = sub(root, "asset")
-    for mname, rgba in _COLORS.items():
+    for mname, rgba in COLORS.items():
         sub(asset, "material", name=mname, rgba=_vec(rgba))
 
     world = sub(root, "worldbody")
@@ -247,7 +184,6 @@ def build_mjcf(params: DeltaParameters | None = None, name: str = "delta") -> ET
         for side in SIDES:
             off = half if side == "a" else -half
             m_rod = 0.5 * p.m_fa
-            transverse = m_rod * (3.0 * p.rod_radius**2 + p.l**2) / 12.0
             rod = sub(
                 arm,
                 "body",
@@ -262,7 +198,7 @@ def build_mjcf(params: DeltaParameters | None = None, name: str = "delta") -> ET
                 "inertial",
                 pos=_vec((0.0, 0.0, -0.5 * p.l)),
                 mass=_num(m_rod),
-                diaginertia=_vec((transverse, transverse, 0.5 * m_rod * p.rod_radius**2)),
+                diaginertia=_vec(np.diag(rod_inertia(m_rod, p.l, p.rod_radius))),
             )
             sub(
                 rod,

@@ -1,10 +1,5 @@
-"""Load the Delta into Pinocchio: the cut tree, its loop closures, and closed configurations.
-
-:class:`DeltaModel` bundles the Pinocchio ``Model``, the visual and collision
-``GeometryModel`` s, the six ball-joint closures as
-``pin.StdVec_RigidConstraintModel``, and the tools to move between the three
-actuated angles and a full closed configuration of the 21 tree joints.
-"""
+"""The Delta in Pinocchio: the cut tree, its six ball-joint closures, and the moves between
+the three actuated angles and a full closed configuration of the 21 tree joints."""
 
 from __future__ import annotations
 
@@ -12,11 +7,10 @@ import math
 import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
-import yaml
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import (
@@ -26,78 +20,42 @@ from ..errors import (
     ModelFileError,
     SingularityError,
 )
+from ..files import write_text_atomic
 from ..typing import Array
+from ..validation import vector
+from . import closed_loop as cl
 from . import kinematics as kin
-from .description import (
-    CHAINS,
-    NAMES,
-    PLATFORM_JOINTS,
-    SIDES,
-    closures_yaml,
-    platform_inertia,
-    rod_hang_angle,
-    urdf_string,
-)
+from .bodies import rod_hang_angle
+from .closures import closures_yaml, frame_id
 from .files import model_files
+from .loads import InverseDynamics, payload_inertia, platform_wrench
+from .mass_model import MASS_MODELS, MassModel
+from .naming import CHAINS, NAMES, PLATFORM_JOINTS
 from .parameters import DeltaParameters
+from .reading import read_description
+from .srdf import named_poses
+from .urdf import urdf_string
 
-__all__ = [
-    "DeltaModel",
-    "MassModel",
-    "named_poses",
-    "srdf_disabled_pairs",
-]
-
-MassModel = Literal["distributed", "lumped"]
-MASS_MODELS: tuple[str, ...] = ("distributed", "lumped")
-
-#: Mass of each rod in the ``lumped`` model, as a fraction of its real mass. The
-#: paper's model has massless forearms; Pinocchio's constrained dynamics needs a
-#: positive-definite tree mass matrix, so the rods keep a negligible mass.
-LUMPED_ROD_MASS_FRACTION = 1e-9
+__all__ = ["DeltaModel", "MassModel", "MASS_MODELS", "named_poses"]
 
 _COS_AZ = tuple(math.cos(a) for a in kin.AZIMUTHS)
 _SIN_AZ = tuple(math.sin(a) for a in kin.AZIMUTHS)
-
-
-def named_poses(params: DeltaParameters | None = None) -> dict[str, Array]:
-    """The SRDF's named platform positions [m]: home, pick and place.
-
-    home: arms horizontal (q = 0). pick and place: 0.3 m apart along x at
-    z = -0.70 m for the paper's robot (the default cycle of
-    :mod:`delta_pin.trajectory`), scaled with L + l for other sizes.
-    """
-    p = DeltaParameters.paper() if params is None else params
-    s = (p.L + p.l) / (0.3 + 0.624)
-    return {
-        "home": np.array([0.0, 0.0, p.home_height]),
-        "pick": np.array([-0.15 * s, 0.0, -0.70 * s]),
-        "place": np.array([0.15 * s, 0.0, -0.70 * s]),
-    }
 
 
 @dataclass
 class _Closure:
     rod_frame: int
     ball_frame: int
-    rod_joint: int
-    platform_joint: int
 
 
 @dataclass
 class DeltaModel:
     """The Delta in Pinocchio: model, geometry, closures and closed configurations.
 
-    Build it with :meth:`load` (the shipped files, or generated for other
-    parameters) or :meth:`from_files`. Attributes:
-
-    - ``model``: ``pin.Model`` of the cut tree (nq = nv = 21), armature = I_act on the motors.
-    - ``visual_model``, ``collision_model``: ``pin.GeometryModel``.
-    - ``constraint_models``: ``pin.StdVec_RigidConstraintModel`` (six CONTACT_3D, LOCAL).
-    - ``motor_joints``: names; ``motor_q``/``motor_v``: their indices in q and v.
-    - ``mass_model``: ``"distributed"`` (rods with their own mass and inertia) or
-      ``"lumped"`` (the paper's: half of each forearm at the elbow, half on the
-      platform, rods nearly massless, see :data:`LUMPED_ROD_MASS_FRACTION`).
+    Build it with :meth:`load` or :meth:`from_files`. ``model``: the cut tree (nq = nv = 21)
+    with armature I_act on the motors; ``visual_model``, ``collision_model``;
+    ``constraint_models``: six CONTACT_3D closures (LOCAL); ``motor_q`` / ``motor_v``: the
+    motors' indices in q and v; ``mass_model``: ``"distributed"`` or ``"lumped"``.
     """
 
     params: DeltaParameters
@@ -122,56 +80,38 @@ class DeltaModel:
     def __post_init__(self) -> None:
         m = self.model
         self.data = m.createData()
-        self._q_index = {}
-        for jid in range(1, m.njoints):
-            self._q_index[m.names[jid]] = m.joints[jid].idx_q
+        self._q_index = {m.names[j]: m.joints[j].idx_q for j in range(1, m.njoints)}
         missing = [j for j in self.motor_joints if not m.existJointName(j)]
         if missing:
             raise ModelFileError("name_mot", f"motor joints {missing} not in the model")
         self.motor_q = np.array([m.joints[m.getJointId(j)].idx_q for j in self.motor_joints])
         self.motor_v = np.array([m.joints[m.getJointId(j)].idx_v for j in self.motor_joints])
         self.passive_v = np.setdiff1d(np.arange(m.nv), self.motor_v)
-        self._chain_index = [
-            tuple(
-                self._q_index[name]
-                for name in (
-                    NAMES.motor(i),
-                    NAMES.elbow(i, "a", 1),
-                    NAMES.elbow(i, "a", 2),
-                    NAMES.elbow(i, "b", 1),
-                    NAMES.elbow(i, "b", 2),
-                )
-            )
+        names = [
+            (NAMES.motor(i), *(NAMES.elbow(i, s, k) for s in ("a", "b") for k in (1, 2)))
             for i in CHAINS
         ]
+        self._chain_index = [tuple(self._q_index[n] for n in chain) for chain in names]
         self._platform_index = tuple(self._q_index[n] for n in PLATFORM_JOINTS[:3])
         self.platform_frame = m.getFrameId(NAMES.platform)
         self.platform_joint = m.frames[self.platform_frame].parentJoint
-        self._closures = []
-        for a, b in self.closure_pairs:
-            fa, fb = _frame_id(m, a), _frame_id(m, b)
-            self._closures.append(
-                _Closure(fa, fb, m.frames[fa].parentJoint, m.frames[fb].parentJoint)
-            )
+        self._closures = [_Closure(frame_id(m, a), frame_id(m, b)) for a, b in self.closure_pairs]
 
     # ------------------------------------------------------------------ loading
 
     @classmethod
     def load(
-        cls,
-        params: DeltaParameters | None = None,
-        mass_model: MassModel = "distributed",
+        cls, params: DeltaParameters | None = None, mass_model: MassModel = "distributed"
     ) -> DeltaModel:
-        """The Delta with ``params`` (default: the shipped files of the paper's robot)."""
+        """The Delta with ``params``: the shipped files for the paper's robot, else files
+        generated in a temporary folder."""
         p = DeltaParameters.paper() if params is None else params
         if p == DeltaParameters.paper():
             files = model_files()
             return cls.from_files(files["urdf"], files["yaml"], p, mass_model=mass_model)
         with tempfile.TemporaryDirectory(prefix="delta-pin-") as tmp:
-            urdf = Path(tmp) / "delta.urdf"
-            yml = Path(tmp) / "delta.yaml"
-            urdf.write_text(urdf_string(p), encoding="utf-8")
-            yml.write_text(closures_yaml(p), encoding="utf-8")
+            urdf = write_text_atomic(Path(tmp) / "delta.urdf", urdf_string(p))
+            yml = write_text_atomic(Path(tmp) / "delta.yaml", closures_yaml(p))
             return cls.from_files(urdf, yml, p, mass_model=mass_model)
 
     @classmethod
@@ -183,54 +123,20 @@ class DeltaModel:
         mass_model: MassModel = "distributed",
         srdf: str | Path | None = None,
     ) -> DeltaModel:
-        """Load a URDF and its Extended-URDF YAML of closures.
-
-        ``params`` must be the parameters the files were generated with (they set
-        the lumped mass model and the rotor inertia). ``srdf`` (optional) adds the
-        named configurations to ``model.referenceConfigurations`` and removes the
-        listed collision pairs.
-        """
+        """A URDF and its closures YAML (and optionally the SRDF), read by
+        :func:`~delta_pin.robot.reading.read_description`; ``params`` must be those the files
+        were made from."""
         p = DeltaParameters.paper() if params is None else params
-        if mass_model not in MASS_MODELS:
-            raise InvalidParameterError("mass_model", mass_model, f"one of {MASS_MODELS}")
-        urdf, closures = Path(urdf), Path(closures)
-        for path in (urdf, closures):
-            if not path.is_file():
-                raise ModelFileError(path, "no such file")
-        try:
-            model = pin.buildModelFromUrdf(str(urdf))
-            visual = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL)
-            collision = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.COLLISION)
-        except (RuntimeError, ValueError) as exc:
-            raise ModelFileError(urdf, f"Pinocchio cannot read it: {exc}") from exc
-        spec = read_closures(closures)
-        model.gravity = pin.Motion(np.array([0.0, 0.0, -p.g, 0.0, 0.0, 0.0]))
-        pairs = tuple((a, b) for a, b in spec["closed_loop"])
-        constraints = build_constraints(model, pairs, spec["type"], closures)
-        rotor = spec.get("rotor_inertia") or {}
-        for name in spec["name_mot"]:
-            if not model.existJointName(name):
-                raise ModelFileError(closures, f"motor joint '{name}' is not in {urdf.name}")
-            jid = model.getJointId(name)
-            model.armature[model.joints[jid].idx_v] = float(rotor.get(name, p.I_act))
-        if mass_model == "lumped":
-            _make_lumped(model, p)
-        collision.addAllCollisionPairs()
-        if srdf is not None:
-            try:
-                pin.removeCollisionPairs(model, collision, str(srdf))
-                pin.loadReferenceConfigurations(model, str(srdf), False)
-            except (RuntimeError, ValueError) as exc:
-                raise ModelFileError(srdf, f"Pinocchio cannot read it: {exc}") from exc
+        d = read_description(urdf, closures, p, mass_model, srdf)
         return cls(
             params=p,
-            model=model,
-            visual_model=visual,
-            collision_model=collision,
-            constraint_models=constraints,
-            motor_joints=tuple(spec["name_mot"]),
+            model=d.model,
+            visual_model=d.visual_model,
+            collision_model=d.collision_model,
+            constraint_models=d.constraint_models,
+            motor_joints=d.motor_joints,
             mass_model=mass_model,
-            closure_pairs=pairs,
+            closure_pairs=d.closure_pairs,
         )
 
     # --------------------------------------------------------------- structure
@@ -243,7 +149,7 @@ class DeltaModel:
             raise InvalidParameterError("joint", joint, f"one of {sorted(self._q_index)}") from exc
 
     def joint_values(self, q: ArrayLike) -> dict[str, float]:
-        """{joint name: value} of a configuration (every joint is one-dof here)."""
+        """{joint name: value [rad or m]} of a configuration (every joint is one-dof)."""
         qa = self._check_q(q)
         return {name: float(qa[i]) for name, i in self._q_index.items()}
 
@@ -257,15 +163,10 @@ class DeltaModel:
     # ------------------------------------------------------------- assembly
 
     def assemble(self, q_act: ArrayLike) -> Array:
-        """The full closed configuration (21 joints) for actuated angles q_act [rad].
-
-        The angles must lie in the arms' range [q_min, q_max] and in the robot's
-        working mode (elbows out, platform below), else :class:`InvalidInputError`.
-        Closed form: FK gives the platform X; each rod's universal joint then
-        points it along (P_i - A_i) / l; the platform joints hold X - X0 and
-        identity orientation. Residual of every closure <= 1e-12 m.
-        """
-        qa = _as3(q_act, "q_act")
+        """The full closed configuration (21,) for actuated angles q_act [rad], in the arms'
+        range and the working mode (elbows out, platform below), else
+        :class:`InvalidInputError`. Closed form; closure residual <= 1e-12 m."""
+        qa = vector("q_act", q_act, 3, "rad")
         p = self.params
         if not ((qa >= p.q_min - 1e-9) & (qa <= p.q_max + 1e-9)).all():
             raise InvalidInputError(
@@ -281,60 +182,44 @@ class DeltaModel:
 
     def assemble_from_position(self, x: ArrayLike) -> Array:
         """The full closed configuration with the platform centre at X [m] (via IK)."""
-        xa = _as3(x, "x")
-        qa = kin.inverse_kinematics(xa, self.params)
-        return self._assemble(qa, xa)
+        xa = vector("x", x, 3, "m")
+        return self._assemble(kin.inverse_kinematics(xa, self.params), xa)
 
     def _assemble(self, qa: Array, x: Array) -> Array:
+        """Each rod's universal joint points it along (P_i - A_i) / l; the platform joints
+        hold X - X0 and the identity orientation."""
         p = self.params
         q = np.zeros(self.model.nq)
         beta = rod_hang_angle(p)
         x0, x1, x2 = float(x[0]), float(x[1]), float(x[2])
-        idx = self._chain_index
-        for k in range(3):
+        for k, (motor, e1a, e2a, e1b, e2b) in enumerate(self._chain_index):
             c, s = _COS_AZ[k], _SIN_AZ[k]
             qk = float(qa[k])
-            # (P_i - A_i) / l in the chain frame (u_i, v_i, z)
-            px, py = x0 * c + x1 * s, -x0 * s + x1 * c
+            px, py = x0 * c + x1 * s, -x0 * s + x1 * c  # (P_i - A_i) / l in (u_i, v_i, z)
             dx = (px + p.Rp - p.Rb - p.L * math.cos(qk)) / p.l
             dy = py / p.l
             dz = (x2 + p.L * math.sin(qk)) / p.l
-            theta2 = math.asin(max(-1.0, min(1.0, dy)))
-            theta1 = math.atan2(-dx, -dz) - qk - beta
-            motor, e1a, e2a, e1b, e2b = idx[k]
             q[motor] = qk
-            q[e1a] = q[e1b] = theta1
-            q[e2a] = q[e2b] = theta2
+            q[e1a] = q[e1b] = math.atan2(-dx, -dz) - qk - beta
+            q[e2a] = q[e2b] = math.asin(max(-1.0, min(1.0, dy)))
         px_, py_, pz_ = self._platform_index
         q[px_], q[py_], q[pz_] = x0, x1, x2 - p.home_height
         return q
 
     def assemble_velocity(self, q: ArrayLike, dq_act: ArrayLike) -> Array:
-        """The full velocity (21,) in the null space of the closure Jacobian at q,
-        whose motor part is dq_act [rad/s]."""
-        qf = self._check_q(q)
-        dqa = _as3(dq_act, "dq_act")
-        jc = self.closure_jacobian(qf)
-        v = np.zeros(self.model.nv)
-        v[self.motor_v] = dqa
-        v[self.passive_v] = -self._solve_passive(jc, jc[:, self.motor_v] @ dqa, qf)
-        return v
-
-    def _solve_passive(self, jc: Array, rhs: Array, q: Array) -> Array:
-        jp = jc[:, self.passive_v]
-        try:
-            sol = np.linalg.solve(jp, rhs)
-        except np.linalg.LinAlgError as exc:
-            raise SingularityError(self.actuated(q), "parallel", 0.0) from exc
-        return sol
+        """The full velocity (21,) with J_c v = 0 at q whose motor part is dq_act [rad/s]."""
+        return self.passive_velocity_map(q) @ vector("dq_act", dq_act, 3, "rad/s")
 
     def passive_velocity_map(self, q: ArrayLike) -> Array:
-        """G (21, 3) with v = G dq_act for closed-loop velocities at q."""
+        """G (21, 3) with v = G dq_act for the closed-loop velocities at q."""
         qf = self._check_q(q)
         jc = self.closure_jacobian(qf)
         g = np.zeros((self.model.nv, 3))
         g[self.motor_v] = np.eye(3)
-        g[self.passive_v] = -self._solve_passive(jc, jc[:, self.motor_v], qf)
+        try:
+            g[self.passive_v] = -np.linalg.solve(jc[:, self.passive_v], jc[:, self.motor_v])
+        except np.linalg.LinAlgError as exc:
+            raise SingularityError(self.actuated(qf), "parallel", 0.0) from exc
         return g
 
     def actuated(self, q: ArrayLike) -> Array:
@@ -343,54 +228,51 @@ class DeltaModel:
 
     def actuated_velocity(self, v: ArrayLike) -> Array:
         """The three actuated velocities [rad/s] of a full velocity."""
-        va = np.asarray(v, dtype=float)
-        if va.shape != (self.model.nv,):
-            raise InvalidInputError("v", v, f"expected shape ({self.model.nv},)")
-        return va[self.motor_v].copy()
+        return vector("v", v, self.model.nv)[self.motor_v].copy()
 
     # ------------------------------------------------------ closure geometry
 
     def platform_pose(self, q: ArrayLike) -> pin.SE3:
         """The platform frame's placement in the base frame."""
-        qf = self._check_q(q)
-        pin.framesForwardKinematics(self.model, self.data, qf)
+        pin.framesForwardKinematics(self.model, self.data, self._check_q(q))
         return self.data.oMf[self.platform_frame].copy()
 
     def closure_residual(self, q: ArrayLike) -> Array:
         """Position residuals (rod tip - platform ball) of the six closures [m], (6, 3)."""
-        qf = self._check_q(q)
-        pin.framesForwardKinematics(self.model, self.data, qf)
+        pin.framesForwardKinematics(self.model, self.data, self._check_q(q))
         of = self.data.oMf
         return np.array(
             [of[c.rod_frame].translation - of[c.ball_frame].translation for c in self._closures]
         )
 
     def closure_jacobian(self, q: ArrayLike) -> Array:
-        """Jc (18, 21): d(residual)/dt = Jc v, world-aligned, closure-major."""
-        qf = self._check_q(q)
+        """J_c (18, 21): d(residual)/dt = J_c v, base-frame axes, closure-major."""
         m, d = self.model, self.data
-        pin.computeJointJacobians(m, d, qf)
+        pin.computeJointJacobians(m, d, self._check_q(q))
         pin.updateFramePlacements(m, d)
-        rows = []
-        for c in self._closures:
-            ja = pin.getFrameJacobian(m, d, c.rod_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-            jb = pin.getFrameJacobian(m, d, c.ball_frame, pin.LOCAL_WORLD_ALIGNED)[:3]
-            rows.append(ja - jb)
-        return np.vstack(rows)
+        world = pin.LOCAL_WORLD_ALIGNED
+        return np.vstack(
+            [
+                pin.getFrameJacobian(m, d, c.rod_frame, world)[:3]
+                - pin.getFrameJacobian(m, d, c.ball_frame, world)[:3]
+                for c in self._closures
+            ]
+        )
 
     def closure_drift(self, q: ArrayLike, v: ArrayLike) -> Array:
-        """dJc/dt v (18,): the closures' relative acceleration at zero joint acceleration."""
-        qf = self._check_q(q)
-        vf = np.asarray(v, dtype=float)
+        """dJ_c/dt v (18,) [m/s^2]: the closures' relative acceleration at zero joint
+        acceleration, base-frame axes."""
         m, d = self.model, self.data
-        pin.forwardKinematics(m, d, qf, vf, np.zeros(m.nv))
+        pin.forwardKinematics(m, d, self._check_q(q), vector("v", v, m.nv), np.zeros(m.nv))
         pin.updateFramePlacements(m, d)
-        out = []
-        for c in self._closures:
-            aa = pin.getFrameClassicalAcceleration(m, d, c.rod_frame, pin.LOCAL_WORLD_ALIGNED)
-            ab = pin.getFrameClassicalAcceleration(m, d, c.ball_frame, pin.LOCAL_WORLD_ALIGNED)
-            out.append(aa.linear - ab.linear)
-        return np.concatenate(out)
+        world = pin.LOCAL_WORLD_ALIGNED
+        return np.concatenate(
+            [
+                pin.getFrameClassicalAcceleration(m, d, c.rod_frame, world).linear
+                - pin.getFrameClassicalAcceleration(m, d, c.ball_frame, world).linear
+                for c in self._closures
+            ]
+        )
 
     def check_closed(self, q: ArrayLike, tolerance: float = 1e-9) -> float:
         """Largest closure residual [m]; :class:`ClosureViolationError` above tolerance."""
@@ -400,106 +282,58 @@ class DeltaModel:
         return res
 
     def _check_q(self, q: ArrayLike) -> Array:
-        qa = np.asarray(q, dtype=float)
-        if qa.shape != (self.model.nq,):
-            raise InvalidInputError(
-                "q", q, f"expected a full configuration of shape ({self.model.nq},)"
-            )
-        if not np.isfinite(qa).all():
-            raise InvalidInputError("q", q, "must be finite")
-        return qa
+        return vector("q", q, self.model.nq)
 
+    # ------------------------------------------------------------- dynamics
 
-def _frame_id(model: pin.Model, name: str) -> int:
-    if not model.existFrame(name):
-        names = sorted({f.name for f in model.frames})
-        raise ModelFileError(name, f"no frame of that name; frames are {names}")
-    return model.getFrameId(name)
+    def inverse_dynamics(
+        self,
+        q: ArrayLike,
+        dq: ArrayLike,
+        ddq: ArrayLike,
+        payload: Any = None,
+        force: ArrayLike | None = None,
+    ) -> InverseDynamics:
+        """Motor torques and closure forces that move the closed loop with motor angles q
+        [rad], velocities dq [rad/s] and accelerations ddq [rad/s^2] (the full plant's
+        dynamics: this model's mass model and armature).
 
-
-def _as3(value: ArrayLike, name: str) -> Array:
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != (3,):
-        raise InvalidInputError(name, value, f"expected shape (3,), got {arr.shape}")
-    if not np.isfinite(arr).all():
-        raise InvalidInputError(name, value, "must be finite")
-    return arr
-
-
-def read_closures(path: str | Path) -> dict:
-    """Read and validate an Extended-URDF closure YAML file."""
-    path = Path(path)
-    try:
-        spec = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
-        raise ModelFileError(path, f"cannot read the closures: {exc}") from exc
-    if not isinstance(spec, dict):
-        raise ModelFileError(path, "expected a mapping with closed_loop, type and name_mot")
-    for key in ("closed_loop", "type", "name_mot"):
-        if key not in spec:
-            raise ModelFileError(path, f"missing key '{key}'")
-    if len(spec["type"]) != len(spec["closed_loop"]):
-        raise ModelFileError(path, "'type' must have one entry per 'closed_loop' pair")
-    for k, pair in enumerate(spec["closed_loop"]):
-        if not (isinstance(pair, (list, tuple)) and len(pair) == 2):
-            raise ModelFileError(path, f"closed_loop[{k}] must be a pair of frame names")
-    return spec
-
-
-def build_constraints(
-    model: pin.Model,
-    pairs: tuple[tuple[str, str], ...],
-    types: list[str],
-    source: str | Path = "closures",
-) -> pin.StdVec_RigidConstraintModel:
-    """RigidConstraintModels for frame pairs: '3d' -> CONTACT_3D, '6d' -> CONTACT_6D (LOCAL)."""
-    kinds = {"3d": pin.ContactType.CONTACT_3D, "6d": pin.ContactType.CONTACT_6D}
-    out = pin.StdVec_RigidConstraintModel()
-    for (a, b), kind in zip(pairs, types, strict=True):
-        if kind not in kinds:
-            raise ModelFileError(source, f"closure type '{kind}' is not one of {sorted(kinds)}")
-        fa, fb = model.frames[_frame_id(model, a)], model.frames[_frame_id(model, b)]
-        cm = pin.RigidConstraintModel(
-            kinds[kind],
-            model,
-            fa.parentJoint,
-            fa.placement,
-            fb.parentJoint,
-            fb.placement,
-            pin.ReferenceFrame.LOCAL,
+        ``payload``: a mass [kg] at the platform centre, a ``pin.Inertia`` or a
+        :class:`delta_pin.Payload` (platform frame). ``force``: an external force (3,) [N] or
+        wrench (6,) [N, N m] on the platform centre, base-frame axes. Computed with
+        :func:`~delta_pin.robot.closed_loop.constrained_inverse_dynamics`; see
+        :class:`~delta_pin.robot.loads.InverseDynamics` for the frames.
+        """
+        qa = vector("q", q, 3, "rad")
+        dqa, ddqa = vector("dq", dq, 3, "rad/s"), vector("ddq", ddq, 3, "rad/s^2")
+        qf = self.assemble(qa)
+        model = self.model
+        if payload is not None:
+            model = self.model.copy()
+            model.inertias[self.platform_joint] = model.inertias[
+                self.platform_joint
+            ] + payload_inertia(payload)
+        data, cms, cds = model.createData(), self.constraint_models, self.create_constraint_datas()
+        v = cl.closed_loop_velocity(model, data, cms, cds, qf, dqa, self.motor_v)
+        a = cl.closed_loop_acceleration(model, data, cms, cds, qf, v, ddqa, self.motor_v)
+        fext = (
+            None if force is None else platform_wrench(model, data, qf, self.platform_joint, force)
         )
-        cm.name = f"{a}__{b}"
-        out.append(cm)
-    return out
+        tau, lam = cl.constrained_inverse_dynamics(
+            model, data, cms, cds, qf, v, a, self.motor_v, fext
+        )
+        pin.framesForwardKinematics(model, data, qf)
+        forces = np.array(
+            [
+                -data.oMf[c.rod_frame].rotation @ lam[3 * k : 3 * k + 3]
+                for k, c in enumerate(self._closures)
+            ]
+        )
+        return InverseDynamics(tau, forces, qf, v, a)
 
-
-def _make_lumped(model: pin.Model, p: DeltaParameters) -> None:
-    """The paper's mass distribution (Section II): m_fa / 2 at each elbow, 3 m_fa / 2 on the
-    platform, rods massless (kept at LUMPED_ROD_MASS_FRACTION of their mass)."""
-    for i in CHAINS:
-        jid = model.getJointId(NAMES.motor(i))
-        elbow_mass = pin.Inertia(0.5 * p.m_fa, np.array([p.L, 0.0, 0.0]), np.zeros((3, 3)))
-        model.inertias[jid] = model.inertias[jid] + elbow_mass
-        for side in SIDES:
-            rid = model.getJointId(NAMES.elbow(i, side, 2))
-            ine = model.inertias[rid]
-            model.inertias[rid] = pin.Inertia(
-                ine.mass * LUMPED_ROD_MASS_FRACTION,
-                ine.lever,
-                ine.inertia * LUMPED_ROD_MASS_FRACTION,
-            )
-    pid = model.frames[model.getFrameId(NAMES.platform)].parentJoint
-    model.inertias[pid] = pin.Inertia(p.m_t, np.zeros(3), platform_inertia(p.m_t, p))
-
-
-def srdf_disabled_pairs(dm: DeltaModel) -> list[tuple[str, str, str]]:
-    """Link pairs whose collision is ignored: they touch by design (joints, parallelograms)."""
-    n = NAMES
-    out: list[tuple[str, str, str]] = []
-    for i in CHAINS:
-        out.append((n.base, n.arm(i), "Adjacent"))
-        out.append((n.rod(i, "a"), n.rod(i, "b"), "Never"))
-        for side in SIDES:
-            out.append((n.arm(i), n.rod(i, side), "Adjacent"))
-            out.append((n.rod(i, side), n.platform, "Adjacent"))
-    return out
+    def statics(
+        self, q: ArrayLike, payload: Any = None, force: ArrayLike | None = None
+    ) -> InverseDynamics:
+        """:meth:`inverse_dynamics` at rest: the torques that hold motor angles q [rad] with
+        ``payload`` and the external ``force`` on the platform."""
+        return self.inverse_dynamics(q, np.zeros(3), np.zeros(3), payload, force)

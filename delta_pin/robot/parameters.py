@@ -7,11 +7,45 @@ from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 from ..errors import InvalidParameterError
+from ..validation import non_negative, positive, real
 
 __all__ = ["DeltaParameters", "GRAVITY"]
 
 #: Standard gravity used by the paper [m/s^2] (Eq. 1: g = 9.81).
 GRAVITY = 9.81
+
+
+_UNITS = {
+    "L": "m",
+    "l": "m",
+    "Rb": "m",
+    "Rp": "m",
+    "rod_spacing": "m",
+    "m_p": "kg",
+    "m_a": "kg",
+    "m_fa": "kg",
+    "I_arm": "kg m^2",
+    "I_act": "kg m^2",
+    "L_c": "m",
+    "rod_radius": "m",
+    "q_min": "rad",
+    "q_max": "rad",
+    "g": "m/s^2",
+}
+_POSITIVE = (
+    "L",
+    "l",
+    "Rb",
+    "Rp",
+    "rod_spacing",
+    "m_p",
+    "m_a",
+    "m_fa",
+    "I_arm",
+    "L_c",
+    "rod_radius",
+)
+_CHECKS = {name: positive for name in _POSITIVE} | {"I_act": non_negative, "g": non_negative}
 
 
 @dataclass(frozen=True)
@@ -72,32 +106,9 @@ class DeltaParameters:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name == "L_c" and value is None:
-                continue
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise InvalidParameterError(f.name, value, "must be a real number")
-            if not math.isfinite(value):
-                raise InvalidParameterError(f.name, value, "must be finite")
-        if self.L_c is None:
-            object.__setattr__(self, "L_c", 0.5 * self.L)
-        positive = (
-            "L",
-            "l",
-            "Rb",
-            "Rp",
-            "rod_spacing",
-            "m_a",
-            "m_fa",
-            "m_p",
-            "I_arm",
-            "rod_radius",
-        )
-        for name in positive:
-            if getattr(self, name) <= 0.0:
-                raise InvalidParameterError(name, getattr(self, name), "must be > 0")
-        if self.I_act < 0.0:
-            raise InvalidParameterError("I_act", self.I_act, "must be >= 0")
-        if self.g < 0.0:
-            raise InvalidParameterError("g", self.g, "must be >= 0 (gravity points along -z)")
+                value = 0.5 * self.L  # L, checked first: fields are in order
+            check = _CHECKS.get(f.name, real)
+            object.__setattr__(self, f.name, check(f.name, value, _UNITS[f.name]))
         if not self.q_min < 0.0 < self.q_max:
             raise InvalidParameterError(
                 "q_min/q_max", (self.q_min, self.q_max), "need q_min < 0 < q_max (home is q = 0)"
