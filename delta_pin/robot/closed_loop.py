@@ -90,7 +90,8 @@ def constraint_drift(
             (cm.joint2_id, cm.joint2_placement),
         ):
             vel = placement.actInv(data.v[joint])
-            acc = placement.actInv(data.a[joint]).linear + np.cross(vel.angular, vel.linear)
+            w, u = vel.angular, vel.linear  # classical: spatial linear part + w x u
+            acc = placement.actInv(data.a[joint]).linear + pin.skew(w) @ u
             world.append((data.oMi[joint] * placement).rotation @ acc)
         rotation = (data.oMi[cm.joint1_id] * cm.joint1_placement).rotation
         out.append(rotation.T @ (world[0] - world[1]))

@@ -76,6 +76,7 @@ class DeltaModel:
     _q_index: dict[str, int] = field(init=False, repr=False)
     _chain_index: list[tuple[int, ...]] = field(init=False, repr=False)
     _platform_index: tuple[int, ...] = field(init=False, repr=False)
+    _constraint_datas: pin.StdVec_RigidConstraintData = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         m = self.model
@@ -95,6 +96,7 @@ class DeltaModel:
         self._platform_index = tuple(self._q_index[n] for n in PLATFORM_JOINTS[:3])
         self.platform_frame = m.getFrameId(NAMES.platform)
         self.platform_joint = m.frames[self.platform_frame].parentJoint
+        self._constraint_datas = self.create_constraint_datas()
         self._closures = [_Closure(frame_id(m, a), frame_id(m, b)) for a, b in self.closure_pairs]
 
     # ------------------------------------------------------------------ loading
@@ -307,13 +309,14 @@ class DeltaModel:
         qa = vector("q", q, 3, "rad")
         dqa, ddqa = vector("dq", dq, 3, "rad/s"), vector("ddq", ddq, 3, "rad/s^2")
         qf = self.assemble(qa)
-        model = self.model
+        model, data = self.model, self.data
         if payload is not None:
             model = self.model.copy()
             model.inertias[self.platform_joint] = model.inertias[
                 self.platform_joint
             ] + payload_inertia(payload)
-        data, cms, cds = model.createData(), self.constraint_models, self.create_constraint_datas()
+            data = model.createData()
+        cms, cds = self.constraint_models, self._constraint_datas
         v = cl.closed_loop_velocity(model, data, cms, cds, qf, dqa, self.motor_v)
         a = cl.closed_loop_acceleration(model, data, cms, cds, qf, v, ddqa, self.motor_v)
         fext = (
