@@ -124,3 +124,30 @@ def test_mujoco_refuses_the_urdf_without_the_extension(tmp_path: Path) -> None:
     bare = re.sub(r"\s*<mujoco>.*?</mujoco>", "", text, flags=re.S)
     with pytest.raises(ValueError, match="mjMINVAL"):
         mujoco.MjModel.from_xml_string(bare)
+
+
+def _snippet(name: str) -> str:
+    text = (Path(__file__).resolve().parent.parent / "README.md").read_text()
+    match = re.search(rf"<!-- snippet: {name} -->\s*```python\n(.*?)```", text, re.DOTALL)
+    assert match, f"README.md lost its {name} snippet"
+    return match.group(1)
+
+
+def test_readme_load_snippet_holds_what_it_says() -> None:
+    namespace: dict[str, object] = {}
+    exec(compile(_snippet("load"), "README.md", "exec"), namespace)  # noqa: S102
+    robot = namespace["robot"]
+    assert isinstance(robot, RobotWrapper)
+    assert len(namespace["constraints"]) == 6 == len(namespace["datas"])  # type: ignore[arg-type]
+    assert robot.delta.check_closed(namespace["home"], 1e-12) <= 1e-12  # type: ignore[attr-defined]
+    assert robot.delta.check_closed(namespace["pick"], 1e-12) <= 1e-12  # type: ignore[attr-defined]
+    np.testing.assert_array_equal(namespace["rotor"], 3.8e-6)
+    assert len(namespace["motors"]) == 3  # type: ignore[arg-type]
+
+
+def test_readme_inverse_dynamics_snippet_carries_platform_and_payload() -> None:
+    namespace: dict[str, object] = {}
+    exec(compile(_snippet("inverse-dynamics"), "README.md", "exec"), namespace)  # noqa: S102
+    held, p = namespace["held"], DeltaParameters.paper()
+    total = held.closure_forces.sum(axis=0)  # type: ignore[attr-defined]
+    np.testing.assert_allclose(total, [0.0, 0.0, (p.m_p + 1.0) * p.g], atol=1e-9)
