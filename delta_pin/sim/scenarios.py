@@ -1,7 +1,12 @@
-"""The paper's payload scenarios (Section IV): when a load sits on the platform."""
+"""The paper's payload scenarios (Section IV): when a load sits on the platform.
+
+A scenario's load follows the trajectory's payload segments, or its own on-intervals
+(:meth:`Scenario.with_intervals`, e.g. from a schedule of :mod:`delta_pin.sim.schedules`).
+"""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -29,12 +34,16 @@ class Scenario:
         description: one sentence.
         payload: the load put on the platform while the trajectory's segments say
             ``payload = true`` (its ``payload_intervals``), or ``None`` (never).
+        intervals: ``None`` (the trajectory's payload segments, as above), or the scenario's
+            own sorted, disjoint half-open on-intervals [a, b) [s] (``b = inf``: on to the
+            end), whatever the trajectory's flags say.
     """
 
     number: int
     name: str
     description: str = ""
     payload: Payload | None = None
+    intervals: tuple[tuple[float, float], ...] | None = None
 
     def __post_init__(self) -> None:
         if isinstance(self.number, bool) or not isinstance(self.number, int):
@@ -43,6 +52,8 @@ class Scenario:
             raise InvalidParameterError(
                 "scenario.payload", self.payload, "a delta_pin.Payload or None"
             )
+        if self.intervals is not None:
+            object.__setattr__(self, "intervals", _intervals(self.intervals))
 
     @property
     def carries(self) -> bool:
@@ -66,7 +77,9 @@ class Scenario:
         ``flags`` are the trajectory's payload flags at t (``SampledReference.payload``);
         an instant within ``tol`` [s] of an end of one of the half-open ``intervals`` [s]
         follows the interval (on at its start, off at its end), so that durations summed
-        in floating point do not move a switch by a control period.
+        in floating point do not move a switch by a control period. A scenario with its own
+        :attr:`intervals` uses them instead of ``flags`` and ``intervals``, with the same
+        rule at their ends.
         """
         tt = np.asarray(t, dtype=float)
         f = np.asarray(flags, dtype=bool).copy()
@@ -74,6 +87,11 @@ class Scenario:
             raise InvalidInputError("flags", flags, f"shape {tt.shape} like t")
         if not self.carries:
             return np.zeros(f.shape, dtype=bool)
+        if self.intervals is not None:
+            f[:] = False
+            for a, b in self.intervals:
+                f |= (tt >= a - tol) & (tt < b - tol)
+            return f
         for a, b in intervals:
             f[np.abs(tt - a) <= tol] = True
             f[np.abs(tt - b) <= tol] = False
@@ -81,12 +99,17 @@ class Scenario:
 
     def with_payload(self, payload: Payload | None) -> Scenario:
         """The same schedule with another load (e.g. another mass)."""
-        return Scenario(self.number, self.name, self.description, payload)
+        return Scenario(self.number, self.name, self.description, payload, self.intervals)
+
+    def with_intervals(self, intervals: Sequence[tuple[float, float]] | None) -> Scenario:
+        """The same load on its own on-intervals [s] (``None``: the trajectory's again)."""
+        on = None if intervals is None else _intervals(intervals)
+        return Scenario(self.number, self.name, self.description, self.payload, on)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready description (payload mass [kg], com [m], inertia [kg m^2])."""
         p = self.payload
-        return {
+        out: dict[str, Any] = {
             "number": self.number,
             "name": self.name,
             "description": self.description,
@@ -98,6 +121,24 @@ class Scenario:
                 "inertia_kg_m2": [[float(v) for v in row] for row in p.inertia],
             },
         }
+        if self.intervals is not None:  # JSON has no inf: an open end is null
+            out["intervals_s"] = [[a, None if math.isinf(b) else b] for a, b in self.intervals]
+        return out
+
+
+def _intervals(value: Any) -> tuple[tuple[float, float], ...]:
+    """Sorted, disjoint [a, b) with 0 <= a < b (b may be inf), else InvalidParameterError."""
+    valid = "sorted, disjoint (start, end) pairs [s] with 0 <= start < end (end may be inf)"
+    try:
+        pairs = tuple((float(a), float(b)) for a, b in value)
+    except (TypeError, ValueError):
+        raise InvalidParameterError("scenario.intervals", value, valid) from None
+    last = -math.inf
+    for a, b in pairs:
+        if not (math.isfinite(a) and 0.0 <= a < b and a >= last):
+            raise InvalidParameterError("scenario.intervals", value, valid)
+        last = b
+    return pairs
 
 
 #: The paper's two scenarios (Section IV).

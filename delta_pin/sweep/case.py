@@ -22,7 +22,7 @@ from typing import Any
 from .._version import __version__
 from .cases import Case, canonical_json, model_parameters, plant_dt, robot_time
 
-__all__ = ["run_case", "build_case", "scaled_cycle", "METRIC_COLUMNS"]
+__all__ = ["run_case", "build_case", "scaled_cycle", "controller_model", "METRIC_COLUMNS"]
 
 #: The columns every row has, in the table's order (units in the names).
 METRIC_COLUMNS: tuple[str, ...] = (
@@ -84,23 +84,57 @@ def scaled_cycle(cycle: Mapping[str, Any], speed_scale: float, always: bool) -> 
     return out
 
 
+def controller_model(config: Mapping[str, Any]) -> Any:
+    """The model of a case's model-based controllers (``controller_model``): the paper's
+    Eq. 12 or the full closed loop with ``mass_model``'s rods, both on the robot of
+    ``model_error.*`` (:func:`~delta_pin.sweep.cases.model_parameters`)."""
+    from ..dynamics import FullModel, PaperModel
+
+    params = model_parameters(config)
+    if config.get("controller_model", "paper") == "full":
+        return FullModel(params=params, mass_model=config["mass_model"])
+    return PaperModel(params)
+
+
+def _schedule(case: Case, cycle: dict[str, Any], scenario: Any) -> tuple[dict[str, Any], Any]:
+    """The scaled cycle and the scenario on the case's payload schedule: ``cycle`` keeps the
+    cycle's payload segments (as before the registry), the others put their on-intervals on
+    the scenario and flag the segments they cover whole (the metrics' ``payload`` of a
+    rest)."""
+    from ..sim.schedules import covers, schedule_intervals
+    from ..trajectory import cycle_from_dict
+
+    c = case.config
+    name = c["payload_schedule"]
+    traj = cycle_from_dict(cycle, check=False)
+    if name == "cycle":
+        return cycle, scenario
+    on = schedule_intervals(name, traj, c.get("payload_seed", 0))
+    out = dict(cycle)
+    out["segments"] = [
+        {**seg, "payload": covers(on, t.t_start, t.t_end)}
+        for seg, t in zip(cycle["segments"], traj.timeline, strict=True)
+    ]
+    return out, scenario.with_intervals(on)
+
+
 def build_case(case: Case) -> dict[str, Any]:
     """The objects of a case: ``plant``, ``controller``, ``trajectory``, ``scenario``,
     ``control_dt`` [s], ``duration`` [s] (or None), ``max_error`` [rad]."""
     import controllers
 
-    from ..dynamics import Encoder, Friction, PaperModel, Payload
+    from ..dynamics import Encoder, Friction, Payload
     from ..sim import get_scenario, make_plant
     from ..trajectory import cycle_from_dict
 
     c = case.config
     control_dt = 1.0 / c["control_rate_hz"]
     dt = plant_dt(c)
-    traj = cycle_from_dict(
-        scaled_cycle(case.cycle, c["speed_scale"], c["payload_schedule"] == "always"),
-        check=False,  # the path was checked when the sweep was planned; s does not move it
+    # the path was checked when the sweep was planned; s does not move it
+    cycle, scenario = _schedule(
+        case, scaled_cycle(case.cycle, c["speed_scale"], False), get_scenario(c["scenario"])
     )
-    scenario = get_scenario(c["scenario"])
+    traj = cycle_from_dict(cycle, check=False)
     if scenario.payload is not None and c["payload_mass_kg"] is not None:
         p, m = scenario.payload, float(c["payload_mass_kg"])
         # the same body with another mass: inertia scales with it
@@ -137,9 +171,8 @@ def build_case(case: Case) -> dict[str, Any]:
             torque_limit=c["torque_limit_Nm"],
         )
     options = {k.partition(".")[2]: v for k, v in c.items() if k.startswith("controller_options.")}
-    controller = controllers.make_controller(
-        c["controller"], PaperModel(model_parameters(c)), dt=control_dt, **options
-    )
+    model = controller_model(c) if c["controller"] in controllers.MODEL_BASED else None
+    controller = controllers.make_controller(c["controller"], model, dt=control_dt, **options)
     return {
         "plant": plant,
         "controller": controller,

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..errors import DeltaError, OptionalDependencyError, SweepSpecError
 from .knobs import KNOBS, check_value
-from .spec import SweepSpec
+from .spec import VARIANTS, SweepSpec
 
 __all__ = ["Case", "Plan", "plan_cases", "case_id", "canonical_json", "MAX_PLANT_DT"]
 
@@ -153,13 +153,22 @@ def _configs(spec: SweepSpec, cycles: Mapping[str, Any]) -> Iterator[dict[str, A
     """The configurations in expansion order, drawn values checked against their knobs."""
     base = {name: knob.default for name, knob in KNOBS.items()}
     base.update(spec.base)
-    names = list(spec.grid)
     samples = [_draw(spec, j) for j in range(spec.samples if spec.random else 1)]
     index = 0
-    for point in itertools.product(*(spec.grid[k] for k in names)):
+    points = (
+        (names, point)
+        for grid in spec.grids
+        for names in [list(grid)]
+        for point in itertools.product(*(grid[k] for k in names))
+    )
+    for names, point in points:
         for draw in samples:  # the same draws for every grid point
             config = dict(base)
-            config.update(zip(names, point, strict=True))
+            for name, value in zip(names, point, strict=True):
+                if name == VARIANTS:
+                    config.update(value)
+                else:
+                    config[name] = value
             for name, value in draw.items():
                 try:
                     config[name] = check_value(name, value)
@@ -180,11 +189,18 @@ def _draw(spec: SweepSpec, j: int) -> dict[str, Any]:
 
 
 def _cycle_values(spec: SweepSpec) -> list[str]:
-    if "cycle" in spec.grid:
-        return list(spec.grid["cycle"])
     if "cycle" in spec.random:
         return list(spec.random["cycle"].args)
-    return [spec.base.get("cycle", KNOBS["cycle"].default)]
+    default = spec.base.get("cycle", KNOBS["cycle"].default)
+    labels: list[str] = []
+    for grid in spec.grids:
+        if "cycle" in grid:
+            labels += grid["cycle"]
+        elif VARIANTS in grid:
+            labels += [v.get("cycle", default) for v in grid[VARIANTS]]
+        else:
+            labels.append(default)
+    return list(dict.fromkeys(labels))
 
 
 def _resolve_cycles(spec: SweepSpec, n: int) -> dict[str, dict[str, Any]]:
@@ -219,7 +235,9 @@ class _Checker:
         self.models: dict[tuple[Any, ...], str | None] = {}
         self.controllers: dict[tuple[Any, ...], str | None] = {}
         self.mujoco: str | None = None
-        given = sorted({*spec.base, *spec.grid, *spec.random})
+        in_grids = {k for g in spec.grids for k in g}
+        in_grids |= {k for g in spec.grids for v in g.get(VARIANTS, ()) for k in v}
+        given = sorted({*spec.base, *in_grids, *spec.random} - {VARIANTS})
         self.error_keys = [k for k in given if k.startswith("model_error.")]
         options = [k for k in given if k.startswith("controller_options.")]
         self.drawn = [k for k in options if k in spec.random]
@@ -288,7 +306,7 @@ class _Checker:
     def _check_model(self, index: int, c: dict[str, Any]) -> None:
         if not self.error_keys:
             return
-        errors = tuple(c[k] for k in self.error_keys)
+        errors = tuple(c.get(k, 0.0) for k in self.error_keys)  # a variant may omit one
         if errors not in self.models:
             try:
                 model_parameters(c)
@@ -302,9 +320,10 @@ class _Checker:
 
     def _check_controller(self, index: int, c: dict[str, Any]) -> None:
         """Each distinct controller set-up is built once; a drawn option at its range's ends."""
-        key = (c["controller"], *(_freeze(c[k]) for k in self.fixed))
+        fixed = [k for k in self.fixed if k in c]  # a variant may omit one
+        key = (c["controller"], *((k, _freeze(c[k])) for k in fixed))
         if key not in self.controllers:
-            opts = {k.partition(".")[2]: c[k] for k in self.fixed + self.drawn}
+            opts = {k.partition(".")[2]: c[k] for k in fixed + self.drawn}
             drawn = [k.partition(".")[2] for k in self.drawn]
             self.controllers[key] = self._build(c["controller"], opts, drawn)
         if self.controllers[key] is not None:

@@ -23,12 +23,15 @@ __all__ = [
     "GROUPS",
     "MODEL_ERROR_FIELDS",
     "PLANTS",
+    "CONTROLLER_MODELS",
     "check_value",
     "is_knob",
 ]
 
 #: Plant kinds of a sweep (``mujoco`` needs the optional MuJoCo package).
 PLANTS: tuple[str, ...] = ("simplified", "full", "mujoco")
+#: Models of the model-based controllers: the paper's Eq. 12, or the full closed loop.
+CONTROLLER_MODELS: tuple[str, ...] = ("paper", "full")
 #: DeltaParameters fields whose relative error a spec may set for the controllers' model.
 MODEL_ERROR_FIELDS: tuple[str, ...] = (
     "L",
@@ -101,6 +104,12 @@ def _bits(name: str, value: Any) -> int | None:
     return bits
 
 
+def _schedule(name: str, value: Any) -> str:
+    from ..sim.schedules import SCHEDULE_NAMES
+
+    return str(choice(name, value, SCHEDULE_NAMES))
+
+
 def _cycle(name: str, value: Any) -> str:
     if not isinstance(value, str) or not value.strip():
         raise InvalidParameterError(
@@ -122,6 +131,14 @@ def _relative_error(name: str, value: Any) -> float:
 
 _KNOBS: tuple[Knob, ...] = (
     Knob("controller", "pd-bsnn", _controller, "controller name (`make_controller`)", False),
+    Knob(
+        "controller_model",
+        "paper",
+        _one_of(*CONTROLLER_MODELS),
+        "the model-based controllers' model: paper (Eq. 12, `PaperModel`) or full (the "
+        "closed-loop multibody model with `mass_model`'s rods, `FullModel`)",
+        False,
+    ),
     Knob("plant", "simplified", _one_of(*PLANTS), "simplified, full or mujoco", False),
     Knob(
         "mass_model",
@@ -147,10 +164,12 @@ _KNOBS: tuple[Knob, ...] = (
     Knob(
         "payload_schedule",
         "cycle",
-        _one_of("cycle", "always"),
-        "scenario 2: on the cycle's payload segments, or during the whole run",
+        _schedule,
+        "scenario 2: when the load is on, a name of `PAYLOAD_SCHEDULES` (cycle: the cycle's "
+        "payload segments; always: the whole run; see the table of schedules)",
         False,
     ),
+    Knob("payload_seed", 0, _seed, "seed of the `random` payload schedule (integer >= 0)"),
     Knob("cycle", "default", _cycle, '"default" or a cycle file (relative to the spec)', False),
     Knob(
         "speed_scale",

@@ -15,8 +15,12 @@ Format (every table optional; units in the knob names)::
     encoder.bits = 17                # dotted keys are knobs of a group
 
     [grid]                           # the Cartesian product of these lists
-    controller = ["pd", "pd-bsnn"]
+    speed_scale = [1.0, 2.0]
     controller_options.kp = [800.0, 1045.0]
+    variants = [                     # one axis whose values set several knobs together
+        { controller = "pd" },
+        { controller = "pd-bsnn", controller_options.order = 2 },
+    ]
 
     [random]                         # `samples` seeded draws for every grid point
     samples = 8
@@ -26,12 +30,17 @@ Format (every table optional; units in the knob names)::
 
 Distributions: ``uniform = [lo, hi]``, ``loguniform = [lo, hi]`` (lo > 0),
 ``normal = [mean, std]``, ``integers = [lo, hi]`` (both included), ``choice = [v, ...]``.
-The number of cases is the product of the grid's lengths times ``samples``.
+The number of cases is the product of the grid's lengths times ``samples``; an array of
+tables (``[[grid]]``, each a product as above) is the union of their products, in order.
+``variants`` is the grid's one reserved key: a list of tables, each a set of knob values
+applied together (e.g. a controller with the model it uses), so that a product need not
+hold combinations that mean nothing; a knob set in a variant is set nowhere else.
 """
 
 from __future__ import annotations
 
 import difflib
+import json
 import math
 import sys
 from collections.abc import Mapping
@@ -57,6 +66,7 @@ __all__ = [
     "DEFAULT_MAX_CASES",
     "MAX_CASES_CEILING",
     "DISTRIBUTIONS",
+    "VARIANTS",
 ]
 
 #: Largest number of cases a spec may describe unless its ``max_cases`` says more.
@@ -67,6 +77,8 @@ MAX_CASES_CEILING = 10_000_000
 DISTRIBUTIONS: tuple[str, ...] = ("uniform", "loguniform", "normal", "integers", "choice")
 
 _TOP = {"sweep", "base", "grid", "random"}
+#: The grid's key whose values are tables of knobs set together.
+VARIANTS = "variants"
 _SWEEP_KEYS = {"name", "description", "max_cases", "save_runs"}
 _RANDOM_KEYS = {"samples", "seed"}
 #: First components of dotted knob names: a table under one of these is a namespace.
@@ -122,15 +134,21 @@ class SweepSpec:
     source: Path | None = None
     folder: Path = field(default_factory=Path.cwd)
     raw: dict[str, Any] = field(default_factory=dict)
+    more_grids: tuple[dict[str, tuple[Any, ...]], ...] = ()
+
+    @property
+    def grids(self) -> tuple[dict[str, tuple[Any, ...]], ...]:
+        """The products whose union is the sweep: ``grid``, then those of a ``[[grid]]``."""
+        return (self.grid, *self.more_grids)
 
     @property
     def n_cases(self) -> int:
-        """Product of the grid's lengths, times ``samples`` when there are random knobs."""
-        return _count(self.grid, self.samples if self.random else 1)
+        """The grids' products summed, times ``samples`` when there are random knobs."""
+        return sum(_count(g, self.samples if self.random else 1) for g in self.grids)
 
     @property
     def grid_points(self) -> int:
-        return _count(self.grid, 1)
+        return sum(_count(g, 1) for g in self.grids)
 
     def to_dict(self) -> dict[str, Any]:
         """The spec in its file structure, JSON-ready (flat dotted keys), for the manifest."""
@@ -144,6 +162,8 @@ class SweepSpec:
             "base": dict(self.base),
             "grid": {k: list(v) for k, v in self.grid.items()},
         }
+        if self.more_grids:
+            out["grid"] = [{k: list(v) for k, v in g.items()} for g in self.grids]
         if self.random:
             out["random"] = {"samples": self.samples, "seed": self.seed}
             out["random"].update({k: d.to_dict() for k, d in self.random.items()})
@@ -195,31 +215,21 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
     sweep = _table(data, "sweep", fail)
     _known("sweep", sweep, _SWEEP_KEYS, fail)
     base_raw = _flatten(_table(data, "base", fail), "base", fail)
-    grid_raw = _flatten(_table(data, "grid", fail), "grid", fail)
+    grid_value = data.get("grid", {})
+    if isinstance(grid_value, list):  # [[grid]]: a union of products
+        if not grid_value or not all(isinstance(g, Mapping) for g in grid_value):
+            raise fail("grid", "a table ([grid]) or a non-empty array of tables ([[grid]])")
+        tables = [(f"grid[{i}]", g) for i, g in enumerate(grid_value)]
+    else:
+        tables = [("grid", _table(data, "grid", fail))]
     rnd = dict(_table(data, "random", fail))
     meta = {k: rnd.pop(k) for k in _RANDOM_KEYS if k in rnd}
     rand_raw = _flatten(rnd, "random", fail)
-
-    for name in grid_raw:
-        if name in base_raw:
-            raise fail(f"grid.{name}", "also set in [base]; set a knob in one place")
     for name in rand_raw:
-        for other, table in (("base", base_raw), ("grid", grid_raw)):
-            if name in table:
-                raise fail(f"random.{name}", f"also set in [{other}]; set a knob in one place")
-
+        if name in base_raw:
+            raise fail(f"random.{name}", "also set in [base]; set a knob in one place")
     base = {name: _checked(f"base.{name}", name, v, fail) for name, v in base_raw.items()}
-    grid: dict[str, tuple[Any, ...]] = {}
-    for name, values in grid_raw.items():
-        where = f"grid.{name}"
-        if not isinstance(values, list):
-            raise fail(where, "a list of values (a single value belongs in [base])")
-        if not values:
-            raise SweepSpecError(where, "an empty list: the grid has no case", 0, src)
-        clean = [_checked(f"{where}[{i}]", name, v, fail) for i, v in enumerate(values)]
-        if len({_freeze(v) for v in clean}) != len(clean):
-            raise fail(where, f"repeated values in {values!r}: each case would run twice")
-        grid[name] = tuple(clean)
+    grids = [_grid(where, t, base_raw, rand_raw, fail, src) for where, t in tables]
     random = {name: _distribution(f"random.{name}", name, d, fail) for name, d in rand_raw.items()}
 
     samples = 0
@@ -246,7 +256,7 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
         name=sweep.get("name", src.stem if src is not None else "sweep"),
         description=sweep.get("description", ""),
         base=base,
-        grid=grid,
+        grid=grids[0],
         random=random,
         samples=samples,
         seed=seed,
@@ -255,6 +265,7 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
         source=src,
         folder=src.parent if src is not None else Path.cwd(),
         raw=dict(data),
+        more_grids=tuple(grids[1:]),
     )
     n = spec.n_cases
     if n > max_cases:
@@ -271,14 +282,75 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
 # --------------------------------------------------------------------------------------
 
 
+def _grid(
+    at: str,
+    table: Mapping[str, Any],
+    base_raw: Mapping[str, Any],
+    rand_raw: Mapping[str, Any],
+    fail: Any,
+    src: Path | None,
+) -> dict[str, tuple[Any, ...]]:
+    """One product table (``at``: its place in the spec), checked against [base] and
+    [random]."""
+    table = dict(table)
+    variants_raw = table.pop(VARIANTS, None)
+    grid_raw = _flatten(table, at, fail)
+    for name in grid_raw:
+        if name in base_raw:
+            raise fail(f"{at}.{name}", "also set in [base]; set a knob in one place")
+        if name in rand_raw:
+            raise fail(f"random.{name}", "also set in [grid]; set a knob in one place")
+    grid: dict[str, tuple[Any, ...]] = {}
+    for name, values in grid_raw.items():
+        where = f"{at}.{name}"
+        if not isinstance(values, list):
+            raise fail(where, "a list of values (a single value belongs in [base])")
+        if not values:
+            raise SweepSpecError(where, "an empty list: the grid has no case", 0, src)
+        clean = [_checked(f"{where}[{i}]", name, v, fail) for i, v in enumerate(values)]
+        if len({_freeze(v) for v in clean}) != len(clean):
+            raise fail(where, f"repeated values in {values!r}: each case would run twice")
+        grid[name] = tuple(clean)
+    if variants_raw is not None:
+        taken = {**{k: "base" for k in base_raw}, **{k: "grid" for k in grid_raw}}
+        taken.update({k: "random" for k in rand_raw})
+        grid[VARIANTS] = _variants(f"{at}.{VARIANTS}", variants_raw, taken, fail, src)
+    return grid
+
+
+def _variants(
+    where: str, raw: Any, taken: Mapping[str, str], fail: Any, src: Path | None
+) -> tuple[dict[str, Any], ...]:
+    if not isinstance(raw, list) or not all(isinstance(v, Mapping) for v in raw):
+        raise fail(where, "a list of tables, each a set of knob values applied together")
+    if not raw:
+        raise SweepSpecError(where, "an empty list: the grid has no case", 0, src)
+    out: list[dict[str, Any]] = []
+    for i, table in enumerate(raw):
+        flat = _flatten(table, f"{where}[{i}]", fail)
+        if not flat:
+            raise fail(f"{where}[{i}]", "an empty table (it would repeat the base case)")
+        for name in flat:
+            if name in taken:
+                raise fail(
+                    f"{where}[{i}].{name}", f"also set in [{taken[name]}]; set a knob in one place"
+                )
+        out.append({n: _checked(f"{where}[{i}].{n}", n, v, fail) for n, v in flat.items()})
+    keys = [json.dumps(v, sort_keys=True, default=str) for v in out]
+    if len(set(keys)) != len(keys):
+        raise fail(where, "repeated variants: each case would run twice")
+    return tuple(out)
+
+
 def _guess_count(data: Any) -> int | None:
     """The case count of a spec not yet validated, when its shape allows counting."""
     try:
-        grid = _flatten(data.get("grid", {}), "grid", None)
+        value = data.get("grid", {})
+        grids = value if isinstance(value, list) else [value]
         rnd = dict(data.get("random", {}))
         samples = rnd.pop("samples", 1)
         rnd.pop("seed", None)
-        n = _count(grid, int(samples) if rnd else 1)
+        n = sum(_count(_flatten(g, "grid", None), int(samples) if rnd else 1) for g in grids)
         return n if n >= 0 else None
     except Exception:
         return None
