@@ -6,7 +6,7 @@ import pytest
 
 from delta_pin.dynamics import FullModel, PaperModel
 from delta_pin.errors import SweepSpecError
-from delta_pin.sweep import parse_spec, plan_cases
+from delta_pin.sweep import limit_samples, parse_spec, plan_cases
 from delta_pin.sweep.case import build_case
 from delta_pin.sweep.spec import tomllib
 
@@ -114,3 +114,26 @@ def test_bad_arrays_of_grids_are_refused(data: dict, where: str) -> None:
     with pytest.raises(SweepSpecError) as info:
         plan_cases(parse_spec(data))
     assert where in str(info.value)
+
+
+def test_limit_samples_runs_the_first_draws_of_each_grid() -> None:
+    spec = parse_spec(
+        {
+            "grid": [{"controller": ["pd", "pid"]}, {"controller": ["computed-torque"]}],
+            "random": {"samples": 6, "seed": 4, "payload_mass_kg": {"uniform": [0.0, 2.0]}},
+            "base": {"scenario": 2},
+        }
+    )
+    full = {c.case_id: c.index for c in plan_cases(spec).cases()}
+    small = limit_samples(spec, [4, 1])
+    assert small.n_cases == 2 * 4 + 1
+    ids = [c.case_id for c in plan_cases(small).cases()]
+    assert set(ids) <= set(full)  # the full spec's cases: the same draws, the same ids
+    assert [full[i] for i in ids] == [0, 1, 2, 3, 6, 7, 8, 9, 12]
+    assert limit_samples(spec, [2]).n_cases == 3 * 2  # the last count repeats
+    assert small.to_dict()["sweep"]["grid_samples"] == [4, 1]
+    for bad in ([0], [7], [1, 1, 1], []):
+        with pytest.raises(SweepSpecError, match="--samples"):
+            limit_samples(spec, bad)
+    with pytest.raises(SweepSpecError, match="no \\[random\\]"):
+        limit_samples(parse_spec({"grid": {"controller": ["pd"]}}), [1])

@@ -21,7 +21,7 @@ from .driver import Estimate, SweepReport, estimate, run_cases, run_sweep
 from .engines import ENGINES, DaskEngine, LocalEngine, make_engine
 from .knobs import KNOBS, Knob
 from .replay import replay_case
-from .spec import Distribution, SweepSpec, load_spec, parse_spec
+from .spec import Distribution, SweepSpec, limit_samples, load_spec, parse_spec
 from .store import load_results
 
 __all__ = [
@@ -31,6 +31,7 @@ __all__ = [
     "Distribution",
     "load_spec",
     "parse_spec",
+    "limit_samples",
     "Case",
     "Plan",
     "plan_cases",

@@ -118,6 +118,11 @@ def _schedule(case: Case, cycle: dict[str, Any], scenario: Any) -> tuple[dict[st
     return out, scenario.with_intervals(on)
 
 
+def _encoder_seed(config: Mapping[str, Any]) -> int:
+    seed = config.get("encoder.seed")
+    return int(config["seed"] if seed is None else seed)
+
+
 def build_case(case: Case) -> dict[str, Any]:
     """The objects of a case: ``plant``, ``controller``, ``trajectory``, ``scenario``,
     ``control_dt`` [s], ``duration`` [s] (or None), ``max_error`` [rad]."""
@@ -151,7 +156,7 @@ def build_case(case: Case) -> dict[str, Any]:
             resolution = 2.0 * math.pi / 2.0 ** c["encoder.bits"]
         noise, vnoise = c["encoder.noise_rad"], c["encoder.velocity_noise_rad_s"]
         encoder = (
-            Encoder(resolution, noise, vnoise, seed=c["seed"])
+            Encoder(resolution, noise, vnoise, seed=_encoder_seed(c))
             if resolution is not None or noise > 0.0 or vnoise > 0.0
             else None
         )

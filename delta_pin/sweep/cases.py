@@ -156,13 +156,13 @@ def _configs(spec: SweepSpec, cycles: Mapping[str, Any]) -> Iterator[dict[str, A
     samples = [_draw(spec, j) for j in range(spec.samples if spec.random else 1)]
     index = 0
     points = (
-        (names, point)
-        for grid in spec.grids
+        (names, point, samples[: spec.samples_of(i)])
+        for i, grid in enumerate(spec.grids)
         for names in [list(grid)]
         for point in itertools.product(*(grid[k] for k in names))
     )
-    for names, point in points:
-        for draw in samples:  # the same draws for every grid point
+    for names, point, draws in points:
+        for draw in draws:  # the same draws for every grid point
             config = dict(base)
             for name, value in zip(names, point, strict=True):
                 if name == VARIANTS:

@@ -58,6 +58,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> Callable[[argparse.Nam
         action="store_true",
         help="check the spec, print the case count and a wall-time estimate, run nothing",
     )
+    p.add_argument(
+        "--samples",
+        default=None,
+        metavar="N[,N...]",
+        help="run only the first N random samples of every grid point, one N per [[grid]] "
+        "table (the last repeated): the full spec's first draws, e.g. a pilot or a smaller "
+        "share for costly controllers",
+    )
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return run
 
@@ -66,13 +74,15 @@ def run(args: argparse.Namespace) -> int:
     """Run (or with ``--dry-run`` estimate) the sweep that ``args`` describe."""
     from ..errors import InvalidParameterError
     from .driver import estimate, run_sweep
-    from .spec import load_spec
+    from .spec import limit_samples, load_spec
 
     if args.workers is not None and args.workers < 1:
         raise InvalidParameterError("--workers", args.workers, "an integer >= 1")
     if args.address is not None and args.engine != "dask":
         raise InvalidParameterError("--address", args.address, "needs --engine dask")
     spec = load_spec(args.spec)
+    if args.samples is not None:
+        spec = limit_samples(spec, _counts(args.samples))
     if args.dry_run:
         print(estimate(spec, args.out, args.workers).summary())
         return 0
@@ -88,3 +98,12 @@ def run(args: argparse.Namespace) -> int:
     for path in report.files.values():
         print(f"wrote {path}", file=sys.stdout)
     return 0
+
+
+def _counts(text: str) -> list[int]:
+    from ..errors import InvalidParameterError
+
+    try:
+        return [int(n) for n in text.split(",")]
+    except ValueError:
+        raise InvalidParameterError("--samples", text, "integers N[,N...]") from None

@@ -211,6 +211,12 @@ _KNOBS: tuple[Knob, ...] = (
     ),
     Knob("encoder.bits", None, _bits, "encoder resolution as 2 pi / 2^bits (none: exact)"),
     Knob(
+        "encoder.seed",
+        None,
+        lambda n, v: None if v is None else _seed(n, v),
+        "seed of the encoder noise (none: `seed`; a [random] table can draw this one)",
+    ),
+    Knob(
         "encoder.noise_rad",
         0.0,
         lambda n, v: non_negative(n, v, "rad"),

@@ -43,8 +43,8 @@ import difflib
 import json
 import math
 import sys
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -67,6 +67,7 @@ __all__ = [
     "MAX_CASES_CEILING",
     "DISTRIBUTIONS",
     "VARIANTS",
+    "limit_samples",
 ]
 
 #: Largest number of cases a spec may describe unless its ``max_cases`` says more.
@@ -135,6 +136,14 @@ class SweepSpec:
     folder: Path = field(default_factory=Path.cwd)
     raw: dict[str, Any] = field(default_factory=dict)
     more_grids: tuple[dict[str, tuple[Any, ...]], ...] = ()
+    grid_samples: tuple[int, ...] = ()
+
+    def samples_of(self, index: int) -> int:
+        """How many random samples the ``index``-th grid runs: ``samples``, or the first
+        ``grid_samples[index]`` of them (:func:`limit_samples`); 1 without random knobs."""
+        if not self.random:
+            return 1
+        return self.grid_samples[index] if self.grid_samples else self.samples
 
     @property
     def grids(self) -> tuple[dict[str, tuple[Any, ...]], ...]:
@@ -144,7 +153,7 @@ class SweepSpec:
     @property
     def n_cases(self) -> int:
         """The grids' products summed, times ``samples`` when there are random knobs."""
-        return sum(_count(g, self.samples if self.random else 1) for g in self.grids)
+        return sum(_count(g, self.samples_of(i)) for i, g in enumerate(self.grids))
 
     @property
     def grid_points(self) -> int:
@@ -167,7 +176,33 @@ class SweepSpec:
         if self.random:
             out["random"] = {"samples": self.samples, "seed": self.seed}
             out["random"].update({k: d.to_dict() for k, d in self.random.items()})
+        if self.grid_samples:
+            out["sweep"]["grid_samples"] = list(self.grid_samples)
         return out
+
+
+def limit_samples(spec: SweepSpec, counts: Sequence[int]) -> SweepSpec:
+    """``spec`` running only the first N random samples of every grid point: one N per grid
+    (``[[grid]]`` table), the last repeated; each N from 1 to ``samples``. The cases are
+    the full spec's first draws (same case ids), e.g. a pilot of a Monte Carlo or a smaller
+    share for the costly controllers.
+
+    Raises:
+        SweepSpecError: a spec without random knobs, or an N out of range.
+    """
+    if not spec.random:
+        raise SweepSpecError("--samples", "the spec has no [random] knobs", spec.n_cases)
+    ns = [int(n) for n in counts]
+    if not ns or any(not 1 <= n <= spec.samples for n in ns) or len(ns) > len(spec.grids):
+        raise SweepSpecError(
+            "--samples",
+            f"{list(counts)}: one to {len(spec.grids)} counts (one per grid), each from 1 to "
+            f"samples = {spec.samples}",
+            spec.n_cases,
+            spec.source,
+        )
+    ns += [ns[-1]] * (len(spec.grids) - len(ns))
+    return replace(spec, grid_samples=tuple(ns))
 
 
 def _count(grid: Mapping[str, Any], samples: int) -> int:
