@@ -39,8 +39,6 @@ hold combinations that mean nothing; a knob set in a variant is set nowhere else
 
 from __future__ import annotations
 
-import difflib
-import json
 import math
 import sys
 from collections.abc import Mapping, Sequence
@@ -50,8 +48,17 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import DeltaError, SweepSpecError
-from .knobs import GROUPS, KNOBS, MODEL_ERROR_FIELDS, check_value, is_knob
+from ..errors import SweepSpecError
+from .entries import (
+    VARIANTS,
+    checked,
+    flatten,
+    grid_table,
+    integer,
+    known,
+    table_of,
+)
+from .knobs import KNOBS
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -78,12 +85,8 @@ MAX_CASES_CEILING = 10_000_000
 DISTRIBUTIONS: tuple[str, ...] = ("uniform", "loguniform", "normal", "integers", "choice")
 
 _TOP = {"sweep", "base", "grid", "random"}
-#: The grid's key whose values are tables of knobs set together.
-VARIANTS = "variants"
 _SWEEP_KEYS = {"name", "description", "max_cases", "save_runs"}
 _RANDOM_KEYS = {"samples", "seed"}
-#: First components of dotted knob names: a table under one of these is a namespace.
-_PREFIXES = frozenset({n.partition(".")[0] for n in KNOBS if "." in n} | set(GROUPS))
 
 
 @dataclass(frozen=True)
@@ -246,25 +249,25 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
 
     if not isinstance(data, Mapping):
         raise fail("top level", "must be a table")
-    _known("", data, _TOP, fail)
-    sweep = _table(data, "sweep", fail)
-    _known("sweep", sweep, _SWEEP_KEYS, fail)
-    base_raw = _flatten(_table(data, "base", fail), "base", fail)
+    known("", data, _TOP, fail)
+    sweep = table_of(data, "sweep", fail)
+    known("sweep", sweep, _SWEEP_KEYS, fail)
+    base_raw = flatten(table_of(data, "base", fail), "base", fail)
     grid_value = data.get("grid", {})
     if isinstance(grid_value, list):  # [[grid]]: a union of products
         if not grid_value or not all(isinstance(g, Mapping) for g in grid_value):
             raise fail("grid", "a table ([grid]) or a non-empty array of tables ([[grid]])")
         tables = [(f"grid[{i}]", g) for i, g in enumerate(grid_value)]
     else:
-        tables = [("grid", _table(data, "grid", fail))]
-    rnd = dict(_table(data, "random", fail))
+        tables = [("grid", table_of(data, "grid", fail))]
+    rnd = dict(table_of(data, "random", fail))
     meta = {k: rnd.pop(k) for k in _RANDOM_KEYS if k in rnd}
-    rand_raw = _flatten(rnd, "random", fail)
+    rand_raw = flatten(rnd, "random", fail)
     for name in rand_raw:
         if name in base_raw:
             raise fail(f"random.{name}", "also set in [base]; set a knob in one place")
-    base = {name: _checked(f"base.{name}", name, v, fail) for name, v in base_raw.items()}
-    grids = [_grid(where, t, base_raw, rand_raw, fail, src) for where, t in tables]
+    base = {name: checked(f"base.{name}", name, v, fail) for name, v in base_raw.items()}
+    grids = [grid_table(where, t, base_raw, rand_raw, fail, src) for where, t in tables]
     random = {name: _distribution(f"random.{name}", name, d, fail) for name, d in rand_raw.items()}
 
     samples = 0
@@ -272,13 +275,13 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
     if random:
         if "samples" not in meta:
             raise fail("random.samples", "missing: how many draws per grid point (>= 1)")
-        samples = _int(meta["samples"], "random.samples", 1, fail)
+        samples = integer(meta["samples"], "random.samples", 1, fail)
     elif "samples" in meta:
         raise fail("random.samples", "no random knob to draw: add a distribution, or drop it")
     if "seed" in meta:
-        seed = _int(meta["seed"], "random.seed", 0, fail)
+        seed = integer(meta["seed"], "random.seed", 0, fail)
 
-    max_cases = _int(sweep.get("max_cases", DEFAULT_MAX_CASES), "sweep.max_cases", 1, fail)
+    max_cases = integer(sweep.get("max_cases", DEFAULT_MAX_CASES), "sweep.max_cases", 1, fail)
     if max_cases > MAX_CASES_CEILING:
         raise fail("sweep.max_cases", f"at most {MAX_CASES_CEILING}")
     save_runs = sweep.get("save_runs", False)
@@ -317,66 +320,6 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
 # --------------------------------------------------------------------------------------
 
 
-def _grid(
-    at: str,
-    table: Mapping[str, Any],
-    base_raw: Mapping[str, Any],
-    rand_raw: Mapping[str, Any],
-    fail: Any,
-    src: Path | None,
-) -> dict[str, tuple[Any, ...]]:
-    """One product table (``at``: its place in the spec), checked against [base] and
-    [random]."""
-    table = dict(table)
-    variants_raw = table.pop(VARIANTS, None)
-    grid_raw = _flatten(table, at, fail)
-    for name in grid_raw:
-        if name in base_raw:
-            raise fail(f"{at}.{name}", "also set in [base]; set a knob in one place")
-        if name in rand_raw:
-            raise fail(f"random.{name}", "also set in [grid]; set a knob in one place")
-    grid: dict[str, tuple[Any, ...]] = {}
-    for name, values in grid_raw.items():
-        where = f"{at}.{name}"
-        if not isinstance(values, list):
-            raise fail(where, "a list of values (a single value belongs in [base])")
-        if not values:
-            raise SweepSpecError(where, "an empty list: the grid has no case", 0, src)
-        clean = [_checked(f"{where}[{i}]", name, v, fail) for i, v in enumerate(values)]
-        if len({_freeze(v) for v in clean}) != len(clean):
-            raise fail(where, f"repeated values in {values!r}: each case would run twice")
-        grid[name] = tuple(clean)
-    if variants_raw is not None:
-        taken = {**{k: "base" for k in base_raw}, **{k: "grid" for k in grid_raw}}
-        taken.update({k: "random" for k in rand_raw})
-        grid[VARIANTS] = _variants(f"{at}.{VARIANTS}", variants_raw, taken, fail, src)
-    return grid
-
-
-def _variants(
-    where: str, raw: Any, taken: Mapping[str, str], fail: Any, src: Path | None
-) -> tuple[dict[str, Any], ...]:
-    if not isinstance(raw, list) or not all(isinstance(v, Mapping) for v in raw):
-        raise fail(where, "a list of tables, each a set of knob values applied together")
-    if not raw:
-        raise SweepSpecError(where, "an empty list: the grid has no case", 0, src)
-    out: list[dict[str, Any]] = []
-    for i, table in enumerate(raw):
-        flat = _flatten(table, f"{where}[{i}]", fail)
-        if not flat:
-            raise fail(f"{where}[{i}]", "an empty table (it would repeat the base case)")
-        for name in flat:
-            if name in taken:
-                raise fail(
-                    f"{where}[{i}].{name}", f"also set in [{taken[name]}]; set a knob in one place"
-                )
-        out.append({n: _checked(f"{where}[{i}].{n}", n, v, fail) for n, v in flat.items()})
-    keys = [json.dumps(v, sort_keys=True, default=str) for v in out]
-    if len(set(keys)) != len(keys):
-        raise fail(where, "repeated variants: each case would run twice")
-    return tuple(out)
-
-
 def _guess_count(data: Any) -> int | None:
     """The case count of a spec not yet validated, when its shape allows counting."""
     try:
@@ -385,71 +328,10 @@ def _guess_count(data: Any) -> int | None:
         rnd = dict(data.get("random", {}))
         samples = rnd.pop("samples", 1)
         rnd.pop("seed", None)
-        n = sum(_count(_flatten(g, "grid", None), int(samples) if rnd else 1) for g in grids)
+        n = sum(_count(flatten(g, "grid", None), int(samples) if rnd else 1) for g in grids)
         return n if n >= 0 else None
     except Exception:
         return None
-
-
-def _table(data: Mapping[str, Any], key: str, fail: Any) -> Mapping[str, Any]:
-    value = data.get(key, {})
-    if not isinstance(value, Mapping):
-        raise fail(key, f"must be a table ([{key}])")
-    return value
-
-
-def _known(where: str, given: Mapping[str, Any], valid: set[str], fail: Any) -> None:
-    for key in given:
-        if key not in valid:
-            name = f"{where}.{key}" if where else key
-            raise fail(name, f"unknown key; valid: {sorted(valid)}{_hint(key, valid)}")
-
-
-def _hint(key: str, valid: Any) -> str:
-    close = difflib.get_close_matches(str(key), sorted(valid), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
-def _flatten(table: Mapping[str, Any], where: str, fail: Any) -> dict[str, Any]:
-    """Nested tables under a group prefix become dotted knob names; unknown knobs refused."""
-    out: dict[str, Any] = {}
-
-    def walk(t: Mapping[str, Any], prefix: str) -> None:
-        for key, value in t.items():
-            name = f"{prefix}{key}"
-            if name in _PREFIXES and isinstance(value, Mapping):
-                walk(value, name + ".")
-                continue
-            if fail is not None and not is_knob(name):
-                raise fail(f"{where}.{name}", _unknown_knob(name))
-            out[name] = value
-
-    walk(table, "")
-    return out
-
-
-def _unknown_knob(name: str) -> str:
-    group, _, member = name.partition(".")
-    if group == "model_error":
-        hint = _hint(member, MODEL_ERROR_FIELDS)
-        return f"not a model parameter; valid: {list(MODEL_ERROR_FIELDS)}{hint}"
-    valid = sorted(KNOBS) + [f"{g}.<name>" for g in GROUPS]
-    return f"unknown knob; valid: {valid}{_hint(name, KNOBS)}"
-
-
-def _checked(where: str, name: str, value: Any, fail: Any) -> Any:
-    if isinstance(value, Mapping) and name.startswith("controller_options."):
-        raise fail(where, "a controller option is a number, a string, a boolean or a list")
-    try:
-        return check_value(name, value)
-    except DeltaError as exc:
-        raise fail(where, str(exc)) from None
-
-
-def _int(value: Any, where: str, minimum: int, fail: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise fail(where, f"an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 def _distribution(where: str, name: str, d: Any, fail: Any) -> Distribution:
@@ -462,7 +344,7 @@ def _distribution(where: str, name: str, d: Any, fail: Any) -> Distribution:
     if not isinstance(args, list) or not args:
         raise fail(f"{where}.{kind}", "a non-empty list")
     if kind == "choice":
-        clean = [_checked(f"{where}.choice[{i}]", name, v, fail) for i, v in enumerate(args)]
+        clean = [checked(f"{where}.choice[{i}]", name, v, fail) for i, v in enumerate(args)]
         return Distribution(kind, tuple(clean))
     if not numeric:
         raise fail(where, f"{name} is not a number: only `choice` can draw it")
@@ -490,9 +372,5 @@ def _distribution(where: str, name: str, d: Any, fail: Any) -> Distribution:
     else:
         ends = (a, b)
     for i, v in enumerate(ends):
-        _checked(f"{where}.{kind}[{i}]", name, v, fail)
+        checked(f"{where}.{kind}[{i}]", name, v, fail)
     return Distribution(kind, ends)
-
-
-def _freeze(value: Any) -> Any:
-    return tuple(_freeze(v) for v in value) if isinstance(value, list) else value
