@@ -69,13 +69,14 @@ def test_small_sibling_runs_through_the_commands(name: str, tmp_path: Path) -> N
 
 def test_the_model_gap_is_inertial() -> None:
     """The paper's and the full model share gravity exactly (payload included), so their gap
-    is the inertia's alone: zero at rest, and s^2 times larger on a cycle s times faster (the
-    same path, sampled at other points: within 2 %)."""
+    is the inertia's alone, s^2 times larger on a cycle s times faster (the same points of
+    the path)."""
     from reports.speed import model_gap
 
-    a, b = model_gap(4.0, 2), model_gap(8.0, 2)
-    assert b["gap_Nm"] / a["gap_Nm"] == pytest.approx(4.0, rel=0.02)
-    assert b["peak_acceleration_m_s2"] / a["peak_acceleration_m_s2"] == pytest.approx(4.0, rel=1e-3)
+    a, b = model_gap(1.0, 2, per_move=8), model_gap(3.0, 2, per_move=8)
+    assert b["gap_Nm"] / a["gap_Nm"] == pytest.approx(9.0, rel=1e-9)
+    assert b["peak_acceleration_m_s2"] / a["peak_acceleration_m_s2"] == pytest.approx(9.0)
+    assert b["peak_speed_m_s"] / a["peak_speed_m_s"] == pytest.approx(3.0)
 
 
 def test_the_discrete_border_tends_to_routh() -> None:

@@ -113,7 +113,7 @@ def write_text(path: Path, text: str) -> Path:
 
 
 def figure(nrows: int = 1, ncols: int = 1, size: tuple[float, float] = (7.0, 4.0)) -> Any:
-    return plt.subplots(nrows, ncols, figsize=size, squeeze=False)
+    return plt.subplots(nrows, ncols, figsize=size, squeeze=False, layout="constrained")
 
 
 def provenance(rows: Sequence[Row], folders: Sequence[str | Path]) -> str:

@@ -33,10 +33,13 @@ def _loaded(model: Any, payload: Any) -> Any:
     return dataclasses.replace(model, model=m)
 
 
-def model_gap(speed: float, scenario: int, mass_model: str = "distributed") -> dict[str, float]:
-    """Along the default cycle sped up ``speed`` times (1 kHz samples of the moves, and one
-    of each rest): the largest |tau_paper - tau_full| [N m] over the samples and motors,
-    the peak |tau_full| [N m], the peak platform speed [m/s] and acceleration [m/s^2]."""
+def model_gap(
+    speed: float, scenario: int, mass_model: str = "distributed", per_move: int = 100
+) -> dict[str, float]:
+    """Along the default cycle sped up ``speed`` times: the largest |tau_paper - tau_full|
+    [N m] over the motors and ``per_move`` instants of each move (the same points of the
+    path at every speed, mid-intervals), plus one instant of each rest; the peak |tau_full|
+    [N m], the peak platform speed [m/s] and acceleration [m/s^2] (at those instants)."""
     from delta_pin import default_cycle
     from delta_pin.dynamics import FullModel, PaperModel
     from delta_pin.robot import DeltaModel
@@ -45,31 +48,33 @@ def model_gap(speed: float, scenario: int, mass_model: str = "distributed") -> d
     from delta_pin.trajectory import cycle_from_dict
 
     traj = cycle_from_dict(scaled_cycle(default_cycle().to_dict(), speed, False), check=False)
-    ref = traj.precompute(1e-3)
+    u = (np.arange(per_move) + 0.5) / per_move
+    t = np.concatenate(
+        [seg.t_start + u * seg.duration for seg in traj.moves]
+        + [np.array([0.5 * (seg.t_start + seg.t_end)]) for seg in traj.rests]
+    )
+    x, dx, ddx = traj.sample(t)
+    q, dq, ddq = traj.joint_reference(t)
     sc = get_scenario(scenario)
-    on = sc.schedule(ref.t, ref.payload, traj.payload_intervals)
-    moving = (np.abs(ref.dq).max(axis=1) > 0.0) | (np.abs(ref.ddq).max(axis=1) > 0.0)
-    rest_starts = [int(np.searchsorted(ref.t, r.t_start + 1e-9)) for r in traj.rests]
-    idx = np.union1d(np.flatnonzero(moving), [i for i in rest_starts if i < len(ref.t)])
+    on = sc.schedule(t, np.asarray(traj.payload_active(t)), traj.payload_intervals)
     delta = DeltaModel.load(None, mass_model)
     full = {False: FullModel(delta)}
     if sc.payload is not None:
         full[True] = FullModel(_loaded(delta, sc.payload))
     paper = PaperModel()
-    mass = sc.payload_mass
     gap, peak = 0.0, 0.0
-    for k in idx:
+    for k in range(len(t)):
         loaded = bool(on[k])
-        tau_f = full[loaded].inverse_dynamics(ref.q[k], ref.dq[k], ref.ddq[k])
-        tau_p = paper.inverse_dynamics(ref.q[k], ref.dq[k], ref.ddq[k], mass if loaded else 0.0)
+        tau_f = full[loaded].inverse_dynamics(q[k], dq[k], ddq[k])
+        tau_p = paper.inverse_dynamics(q[k], dq[k], ddq[k], sc.payload_mass if loaded else 0.0)
         gap = max(gap, float(np.abs(tau_p - tau_f).max()))
         peak = max(peak, float(np.abs(tau_f).max()))
     return {
         "gap_Nm": gap,
         "peak_torque_Nm": peak,
         "gap_relative_pct": 100.0 * gap / peak,
-        "peak_speed_m_s": float(np.linalg.norm(ref.dx, axis=1).max()),
-        "peak_acceleration_m_s2": float(np.linalg.norm(ref.ddx, axis=1).max()),
+        "peak_speed_m_s": float(np.linalg.norm(dx, axis=1).max()),
+        "peak_acceleration_m_s2": float(np.linalg.norm(ddx, axis=1).max()),
     }
 
 
@@ -86,8 +91,10 @@ def report(rows: Sequence[Row], out: Path) -> dict[str, Any]:
         "The default cycle sped up s times (every duration / s) on the full plant "
         f"({mass_model} rods). The model gap is the largest |tau_paper - tau_full| of the "
         "inverse dynamics along the cycle (the paper's Eq. 12 against the closed-loop "
-        "multibody model, scenario 2's cube included), relative to the peak |tau_full|. "
-        "CT-paper and CT-full: computed torque on the paper's and on the full model.\n"
+        "multibody model, scenario 2's cube included; 100 instants of each move, one of "
+        "each rest), relative to the peak |tau_full|. CT-paper and CT-full: computed torque "
+        "on the paper's and on the full model; neither knows scenario 2's payload (their "
+        "`payload` option is 0), as the paper's PD + BSNN does not.\n"
     )
     for sc in scenarios:
         body = []
