@@ -154,7 +154,7 @@ _KNOBS: tuple[Knob, ...] = (
         "plant integrator (MuJoCo: rk4 only)",
         False,
     ),
-    Knob("scenario", 1, _scenario, "1: no payload; 2: payload on the cycle's payload segments"),
+    Knob("scenario", 1, _scenario, "1: no payload; 2: the payload on `payload_schedule`"),
     Knob(
         "payload_mass_kg",
         None,
