@@ -76,6 +76,7 @@ def test_leaving_the_working_mode_is_an_assembly_error(full: FullModel) -> None:
         full.mass_matrix(np.array([3.0, 3.0, 3.0]))
 
 
+@pytest.mark.slow
 def test_computed_torque_on_the_full_model_tracks_far_better() -> None:
     """On the full plant with no model error (scenario 1, the cycle's first second: the
     first two moves), computed torque on the full model has about a fifteenth of the

@@ -53,6 +53,7 @@ def test_full_spec_plans_and_its_sibling_varies_the_same_things(name: str) -> No
     assert missing <= allowed, missing
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_small_sibling_runs_through_the_commands(name: str, tmp_path: Path) -> None:
     results, out = tmp_path / "results", tmp_path / "docs"

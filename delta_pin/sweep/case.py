@@ -106,9 +106,9 @@ def _schedule(case: Case, cycle: dict[str, Any], scenario: Any) -> tuple[dict[st
 
     c = case.config
     name = c["payload_schedule"]
-    traj = cycle_from_dict(cycle, check=False)
-    if name == "cycle":
+    if name == "cycle" or not scenario.carries:
         return cycle, scenario
+    traj = cycle_from_dict(cycle, check=False)
     on = schedule_intervals(name, traj, c.get("payload_seed", 0))
     out = dict(cycle)
     out["segments"] = [
