@@ -8,6 +8,7 @@ from __future__ import annotations
 import io
 import math
 import os
+import re
 import time
 import tracemalloc
 import zipfile
@@ -181,7 +182,6 @@ def test_the_size_limit_counts_every_array_as_float64(tmp_path: Path) -> None:
     assert RunRecord.load(tmp_path / "run.npz", max_bytes=need).q.dtype == np.float64
     err = _refused(tmp_path / "run.npz", "q", max_bytes=need - 1)
     assert "max_bytes" in str(err)
-    assert MAX_BYTES >= 100 * 2**20  # an hour at 1 kHz (300 B a sample) fits
     for bad in (0, 1.5, True):
         with pytest.raises(InvalidParameterError, match="max_bytes"):
             RunRecord.load(tmp_path / "run.npz", max_bytes=bad)
@@ -363,3 +363,27 @@ def test_random_key_sets_dtypes_and_shapes(
         _check_valid(rec, nq)
         np.testing.assert_array_equal(rec.t, arrays["t"].astype(float))
         np.testing.assert_array_equal(rec.q, arrays["q"].astype(float))
+
+
+def test_the_readmes_size_limit_is_the_loaders(tmp_path: Path) -> None:
+    readme = Path(__file__).resolve().parent.parent / "README.md"
+    if not readme.is_file():
+        pytest.skip("README.md is not in this tree (installed package)")
+    text = " ".join(readme.read_text(encoding="utf-8").split())
+    m = re.search(
+        r"at most (\d+) GiB of arrays is read \(`max_bytes=`; a (\d+) s run "
+        r"sampled at (\d+) kHz takes ([\d.]+) MB\)",
+        text,
+    )
+    assert m, "the README no longer states the run file's size limit"
+    assert MAX_BYTES == int(m.group(1)) * 2**30
+    seconds, khz = int(m.group(2)), int(m.group(3))
+    n = seconds * khz * 1000 + 1
+    t = np.linspace(0.0, seconds, n)
+    three = np.zeros((n, 3))
+    rec = RunRecord(t, np.zeros((n, NQ)), three, three, t > 1.0, 0.5, three, three, three)
+    path = rec.save(tmp_path / "run.npz")
+    need = sum(8 * np.asarray(a).size for a in rec.arrays().values())
+    assert f"{need / 1e6:.1f}" == m.group(4)
+    assert RunRecord.load(path, max_bytes=need).t.size == n  # the limit is exact
+    _refused(path, "q", max_bytes=need - 1)

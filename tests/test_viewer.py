@@ -247,8 +247,12 @@ def test_export_validates_its_inputs(dm: DeltaModel, tmp_path: Path) -> None:
         export_html(tmp_path / "x.html", t, q, payload_active=[True], model=dm)
     with pytest.raises(InvalidParameterError, match="fps"):
         export_html(tmp_path / "x.html", t, q, fps=29.97, model=dm)
-    with pytest.raises(InvalidParameterError, match="folder"):
-        export_html(tmp_path / "missing" / "x.html", t, q, model=dm)
+    with pytest.raises(InvalidParameterError, match="max_frames"):
+        export_html(tmp_path / "x.html", [0.0, 1e12], q[:2], model=dm)  # 3e13 frames
+    with pytest.raises(InvalidParameterError, match="max_frames=5"):
+        export_html(tmp_path / "x.html", t, q, fps=30, model=dm, max_frames=5)  # 7 frames
+    with pytest.raises(InvalidParameterError, match="model"):
+        export_html(tmp_path / "x.html", t, q, model="delta")  # type: ignore[arg-type]
     bad = q.copy()
     bad[1, 0] = np.nan
     with pytest.raises(InvalidInputError, match="finite"):
@@ -279,7 +283,7 @@ def test_run_record_round_trip_and_typed_errors(dm: DeltaModel, tmp_path: Path) 
     with pytest.raises(RunFileError, match="no such file"):
         RunRecord.load(tmp_path / "nothing.npz")
     (tmp_path / "junk.npz").write_bytes(b"not a zip")
-    with pytest.raises(RunFileError, match="readable"):
+    with pytest.raises(RunFileError, match="not a .npz run file"):
         RunRecord.load(tmp_path / "junk.npz")
 
     html = export_file(path, model=dm)

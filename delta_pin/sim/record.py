@@ -45,7 +45,7 @@ KEYS = (
 )
 
 #: The largest run file read unless told otherwise (``max_bytes``): the arrays it declares,
-#: counted as float64 in memory [bytes]. A 20 s run at 1 kHz takes about 6 MB.
+#: counted as float64 in memory [bytes] (README, "Watching and sharing the motion").
 MAX_BYTES = 1 << 30
 
 _WHAT = "a .npz run file (a zip archive of .npy arrays, as `simulate --out` and `reproduce` write)"

@@ -14,19 +14,35 @@ from numpy.typing import ArrayLike, NDArray
 from ..errors import InvalidInputError, InvalidParameterError
 from ..robot.model import DeltaModel
 from ..typing import Array
-from ..validation import array, flags, positive, positive_or_none
+from ..validation import array, flags, positive, positive_int, positive_or_none
 from ._meshcat import Animation, AnimationClip, AnimationTrack
-from .scene import ACTUAL_COLOR, DESIRED_COLOR, ROOT, Scene
+from .scene import ACTUAL_COLOR, DESIRED_COLOR, MAX_PATH_POINTS, ROOT, Scene, decimate
+
+#: Most frames an animation gets unless told otherwise (``max_frames``; README, "Watching
+#: and sharing the motion"; its cost per frame: docs/viewer.md).
+MAX_FRAMES = 36_000
 
 __all__ = [
+    "MAX_FRAMES",
+    "robot_model",
     "Run",
     "checked_times",
     "whole_fps",
+    "frame_count",
     "resample",
     "sample_flags",
     "draw_paths",
     "load_run",
 ]
+
+
+def robot_model(model: DeltaModel | None) -> DeltaModel:
+    """``model``, or ``DeltaModel.load()`` for None."""
+    if model is None:
+        return DeltaModel.load()
+    if not isinstance(model, DeltaModel):
+        raise InvalidParameterError("model", model, "a DeltaModel, or None for DeltaModel.load()")
+    return model
 
 
 def checked_times(value: ArrayLike, name: str = "times") -> Array:
@@ -39,10 +55,26 @@ def checked_times(value: ArrayLike, name: str = "times") -> Array:
 
 def whole_fps(fps: float) -> float:
     """An animation's frame rate [1/s]: a whole number > 0."""
-    fps = positive("fps", fps, "1/s")
-    if abs(fps - round(fps)) > 1e-9:
+    rate = positive("fps", fps, "1/s")
+    if abs(rate - round(rate)) > 1e-9:
         raise InvalidParameterError("fps", fps, "a whole number of frames per second")
-    return fps
+    return float(round(rate))
+
+
+def frame_count(times: Array, fps: float, max_frames: int = MAX_FRAMES) -> int:
+    """Frames of the run ``times`` [s] resampled at ``fps`` [1/s], both ends included;
+    :class:`~delta_pin.errors.InvalidParameterError` beyond ``max_frames``."""
+    max_frames = positive_int("max_frames", max_frames)
+    duration = float(times[-1] - times[0])
+    frames = math.floor(duration * fps + 1e-9) + 1.0 if math.isfinite(duration * fps) else math.inf
+    if frames > max_frames:
+        raise InvalidParameterError(
+            "fps",
+            fps,
+            f"the run lasts {duration:.6g} s, which at {fps:g} frames/s is {frames:.6g} frames, "
+            f"more than max_frames={max_frames}: lower fps, cut the run, or raise max_frames",
+        )
+    return int(frames)
 
 
 @dataclass
@@ -98,11 +130,6 @@ def sample_flags(t: Array, values: NDArray[np.bool_], at: Array) -> NDArray[np.b
     return values[idx]
 
 
-def _frame_times(t: Array, fps: float) -> Array:
-    n = int(math.floor(float(t[-1] - t[0]) * fps + 1e-9)) + 1
-    return t[0] + np.arange(n) / fps
-
-
 def _keyframes(values: Array, tol: float = 1e-9) -> NDArray[np.intp]:
     """Indices of the keys to keep: inside a run of equal values (a dwell, or a
     coordinate that never moves) only the run's ends matter for linear interpolation."""
@@ -122,10 +149,9 @@ def _continuous_quaternions(quats: Array) -> None:
             quats[k] *= -1.0
 
 
-def _animation(scene: Scene, run: Run, rate: float) -> tuple[Animation, int]:
-    """The Meshcat Animation of a run resampled at ``rate`` [1/s], and its frame count."""
-    frame_times = _frame_times(run.times, rate)
-    n = frame_times.size
+def _animation(scene: Scene, run: Run, rate: float, n: int) -> Animation:
+    """The Meshcat Animation of a run resampled at ``rate`` [1/s] in ``n`` frames."""
+    frame_times = run.times[0] + np.arange(n) / rate
     fps = int(round(rate))
     positions = {j: np.empty((n, 3)) for j in scene.bodies}
     quats = {j: np.empty((n, 4)) for j in scene.bodies}
@@ -158,7 +184,7 @@ def _animation(scene: Scene, run: Run, rate: float) -> tuple[Animation, int]:
             "visible", "boolean", keys, [bool(carried[k]) for k in keys]
         )
         anim.clips[scene.payload_node().path] = clip
-    return anim, n
+    return anim
 
 
 def draw_paths(scene: Scene, run: Run, actual_from_qs: bool = True) -> None:
@@ -169,22 +195,21 @@ def draw_paths(scene: Scene, run: Run, actual_from_qs: bool = True) -> None:
     if run.desired is not None:
         scene.draw_path("desired", run.desired, DESIRED_COLOR)
     actual = run.actual
-    if actual is None and actual_from_qs:
-        actual = np.array([scene.platform_position(q) for q in run.qs])
+    if actual is None and actual_from_qs:  # only the samples the drawn polyline keeps
+        actual = np.array([scene.platform_position(q) for q in decimate(run.qs, MAX_PATH_POINTS)])
     if actual is not None:
         scene.draw_path("actual", actual, ACTUAL_COLOR)
 
 
-def load_run(scene: Scene, run: Run, fps: float, play: bool) -> int:
+def load_run(scene: Scene, run: Run, fps: float, play: bool, frames: int) -> int:
     """Draw the run's paths (:func:`draw_paths`), show its first frame and load its
-    animation at ``fps`` (:func:`whole_fps`; ``play``: start playing). Returns the
-    number of frames."""
+    animation at ``fps`` (:func:`whole_fps`) in ``frames`` (:func:`frame_count`) frames;
+    ``play``: start playing. Returns the number of frames."""
     draw_paths(scene, run)
     scene.display(run.qs[0])
     scene.set_payload(bool(run.payload[0]) if run.payload is not None else False)
-    anim, n = _animation(scene, run, fps)
-    scene.vis.set_animation(anim, play=play, repetitions=1)
-    return n
+    scene.vis.set_animation(_animation(scene, run, fps, frames), play=play, repetitions=1)
+    return frames
 
 
 def replay(scene: Scene, run: Run, speed: float, period: float) -> int:

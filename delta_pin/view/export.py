@@ -11,13 +11,13 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import InvalidParameterError
-from ..files import write_text_atomic
+from ..errors import InvalidParameterError, ModelFileError
+from ..files import atomic_write
 from ..robot.model import DeltaModel
-from ..sim.record import RunRecord
-from ..validation import array, positive, positive_int, vector
+from ..sim.record import MAX_BYTES, RunRecord
+from ..validation import array, non_negative, positive, positive_int, vector
 from ._meshcat import meshcat
-from .animation import Run, load_run, whole_fps
+from .animation import MAX_FRAMES, Run, frame_count, load_run, robot_model, whole_fps
 from .live import DeltaViewer
 from .scene import Scene
 from .server import DEFAULT_HOST
@@ -49,7 +49,7 @@ def scene_html(
 
     ``paths``: (name, points (N, 3) [m], colour 0xRRGGBB) polylines to draw. No server.
     """
-    dm = model if model is not None else DeltaModel.load()
+    dm = robot_model(model)
     scene = _offline_scene(dm)
     home = dm.assemble(np.zeros(3)) if q is None else q
     scene.display(vector("q", home, dm.model.nq, "rad"))
@@ -57,6 +57,19 @@ def scene_html(
     for name, points, color in paths:
         scene.draw_path(name, array(name, points, (None, 3), "m"), int(color))
     return _page(scene, "delta-pin")
+
+
+def _output(name: str, path: object) -> Path:
+    if not isinstance(path, (str, os.PathLike)):
+        raise InvalidParameterError(name, path, "a file path (str or os.PathLike)")
+    return Path(path)
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except (OSError, ValueError, RuntimeError):  # unresolvable: the writer will say why
+        return False
 
 
 def export_html(
@@ -72,11 +85,12 @@ def export_html(
     payload_mass: float | None = None,
     play: bool = True,
     title: str | None = None,
+    max_frames: int = MAX_FRAMES,
 ) -> Path:
     """Write a self-contained HTML animation of a run; plays in any browser, offline.
 
     Args:
-        path: the ``.html`` file to write (atomically); its folder must exist.
+        path: the ``.html`` file to write (atomically; its folder is created).
         times: (N,) [s], non-decreasing; qs: (N, nq) full configurations [rad].
         desired_path, actual_path: (M, 3) platform positions [m]; ``actual_path``
             defaults to the platform's positions in ``qs``.
@@ -87,18 +101,27 @@ def export_html(
         payload_mass: sets the drawn payload's size [kg].
         play: start playing when the page opens.
         title: the page title (default: ``delta-pin: <file stem>``).
+        max_frames: most frames accepted (default :data:`~delta_pin.view.animation.MAX_FRAMES`).
 
+    The inputs and then the output location are checked before the page is built
+    (:class:`~delta_pin.errors.ModelFileError` for a location that cannot be written).
     No Meshcat server is started (file sizes: README, "Watching and sharing the motion").
     """
-    dm = model if model is not None else DeltaModel.load()
+    out = _output("path", path)
+    if title is not None and not isinstance(title, str):
+        raise InvalidParameterError("title", title, "a string, or None for the file's stem")
+    dm = robot_model(model)
     rate = whole_fps(fps)
     run = Run.check(dm, times, qs, desired_path, actual_path, payload_active, payload_mass)
-    out = Path(path)
-    if not out.parent.is_dir():
-        raise InvalidParameterError("path", str(out), "its folder must exist")
-    scene = _offline_scene(dm)
-    load_run(scene, run, rate, play)
-    write_text_atomic(out, _page(scene, title or f"delta-pin: {out.stem}"))
+    frames = frame_count(run.times, rate, max_frames)
+    with atomic_write(out) as fh:  # fails here, before the work, if out cannot be written
+        scene = _offline_scene(dm)
+        load_run(scene, run, rate, bool(play), frames)
+        page = _page(scene, title or f"delta-pin: {out.stem}")
+        try:
+            fh.write(page)
+        except OSError as exc:  # e.g. the disk is full
+            raise ModelFileError(out, f"cannot write: {exc.strerror or exc}") from exc
     return out
 
 
@@ -108,14 +131,21 @@ def export_file(
     fps: float = 30.0,
     *,
     model: DeltaModel | None = None,
+    max_bytes: int = MAX_BYTES,
+    max_frames: int = MAX_FRAMES,
 ) -> Path:
-    """Export a saved run (``.npz``) as an HTML animation (:func:`export_html`).
+    """Export a saved run (``.npz``, read by :meth:`RunRecord.load` with ``max_bytes``) as an
+    HTML animation (:func:`export_html`).
 
-    ``html`` defaults to the run's path with the suffix ``.html``.
+    ``html`` defaults to the run's path with the suffix ``.html``; it may not be the run file.
     """
-    dm = model if model is not None else DeltaModel.load()
-    rec = RunRecord.load(run, nq=dm.model.nq)
-    out = Path(run).with_suffix(".html") if html is None else Path(html)
+    source = _output("run", run)
+    chosen = None if html is None else _output("html", html)
+    dm = robot_model(model)
+    rec = RunRecord.load(source, nq=dm.model.nq, max_bytes=max_bytes)
+    out = source.with_suffix(".html") if chosen is None else chosen
+    if _same_file(out, source):
+        raise InvalidParameterError("html", str(out), "a file other than the run file it exports")
     return export_html(
         out,
         rec.t,
@@ -126,6 +156,7 @@ def export_file(
         fps,
         model=dm,
         payload_mass=rec.payload_mass,
+        max_frames=max_frames,
     )
 
 
@@ -141,25 +172,37 @@ def play_file(
     wait_for_browser: float | None = 0.0,
     repeat: int = 1,
     on_ready: Callable[[str], None] | None = None,
+    max_bytes: int = MAX_BYTES,
 ) -> int:
-    """Replay a saved run (``.npz``) live in Meshcat (:meth:`DeltaViewer.stream`).
+    """Replay a saved run (``.npz``, read by :meth:`RunRecord.load` with ``max_bytes``) live
+    in Meshcat (:meth:`DeltaViewer.stream`).
 
     Uses ``viewer`` if given (left open), else starts one (closed on return, also
     on Ctrl-C). ``on_ready(url)`` is called once the page can be opened.
     ``wait_for_browser``: seconds to wait for a browser before playing (None:
     forever; 0: do not wait). ``repeat``: times to play it. Returns the frames shown.
+    The file and the options are checked before a server is started.
     """
     repeat = positive_int("repeat", repeat)
     speed = positive("speed", speed)
+    wait = (
+        None
+        if wait_for_browser is None
+        else non_negative("wait_for_browser", wait_for_browser, "s")
+    )
+    if on_ready is not None and not callable(on_ready):
+        raise InvalidParameterError("on_ready", on_ready, "a function of the page's URL, or None")
+    if viewer is not None and not isinstance(viewer, DeltaViewer):
+        raise InvalidParameterError("viewer", viewer, "a DeltaViewer, or None to start one")
     own = viewer is None
-    dm = viewer.model if viewer is not None else (model if model is not None else DeltaModel.load())
-    rec = RunRecord.load(path, nq=dm.model.nq)
+    dm = viewer.model if viewer is not None else robot_model(model)
+    rec = RunRecord.load(path, nq=dm.model.nq, max_bytes=max_bytes)
     v = viewer if viewer is not None else DeltaViewer(dm, host=host, port=port, open=open)
     try:
         if on_ready is not None:
             on_ready(v.url)
-        if wait_for_browser is None or wait_for_browser > 0:
-            v.wait_for_browser(wait_for_browser)
+        if wait is None or wait > 0:
+            v.wait_for_browser(wait)
         shown = 0
         for _ in range(repeat):
             shown += v.stream(

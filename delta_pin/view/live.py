@@ -15,21 +15,43 @@ from numpy.typing import ArrayLike
 from ..errors import InvalidParameterError, ViewerError
 from ..robot.model import DeltaModel
 from ..typing import Array
-from ..validation import array, positive, positive_int, positive_or_none, vector
+from ..validation import (
+    array,
+    non_negative,
+    positive,
+    positive_int,
+    positive_or_none,
+    real,
+    vector,
+)
 from ._meshcat import meshcat
-from .animation import Run, draw_paths, load_run, replay, whole_fps
+from .animation import (
+    MAX_FRAMES,
+    Run,
+    draw_paths,
+    frame_count,
+    load_run,
+    replay,
+    robot_model,
+    whole_fps,
+)
 from .scene import ACTUAL_COLOR, Scene
 from .server import (
     DEFAULT_HOST,
     DEFAULT_WEB_PORT,
     DEFAULT_ZMQ_PORT,
+    RESOLVE_TIMEOUT,
     Server,
+    check_host,
     start_server,
     stop_server,
 )
 from .window import ZmqWindow
 
-__all__ = ["DeltaViewer", "LiveStreamer"]
+__all__ = ["DeltaViewer", "LiveStreamer", "MAX_TIMEOUT"]
+
+#: Longest ``timeout`` a viewer accepts [s] (ZMQ counts milliseconds in 32 bits).
+MAX_TIMEOUT = 86_400.0
 
 
 class DeltaViewer:
@@ -39,13 +61,16 @@ class DeltaViewer:
         model: the robot (default: ``DeltaModel.load()``).
         host: address the web server listens on (default 127.0.0.1: this machine
             only; ``"0.0.0.0"`` exposes it on the network). The ZMQ command port
-            always listens on loopback.
+            always listens on loopback. A name that does not resolve (within
+            :data:`~delta_pin.view.server.RESOLVE_TIMEOUT`) to an address of this
+            machine is a :class:`~delta_pin.errors.ViewerError` at once.
         port: first web port tried (default 7000); a taken port is skipped. Read
             :attr:`url` / :attr:`port`.
         open: open the page in the system's browser.
         zmq_url: attach to a running Meshcat server instead of starting one (left
             running on close).
-        timeout: seconds to wait for the server to start and for each answer.
+        timeout: seconds to wait for the server to start and for each answer
+            (at most :data:`MAX_TIMEOUT`).
         handle_signals: stop the server on SIGINT / SIGTERM (chained to the previous
             handlers). Pass False in notebooks that interrupt cells.
 
@@ -67,13 +92,24 @@ class DeltaViewer:
         timeout: float = 20.0,
         handle_signals: bool = True,
     ) -> None:
+        self._server: Server | None = None
+        self._window: ZmqWindow | None = None
+        self._closed = True  # until the options are checked: close() has nothing to do
         if not isinstance(host, str):
             raise InvalidParameterError("host", host, "an IP address or host name")
         first_port = None if port is None else positive_int("port", port, 1, 65535)
         timeout = positive("timeout", timeout, "s")
-        self.model = model if model is not None else DeltaModel.load()
-        self._server: Server | None = None
-        self._window: ZmqWindow | None = None
+        if timeout > MAX_TIMEOUT:
+            raise InvalidParameterError(
+                "timeout", timeout, f"a number of seconds <= {MAX_TIMEOUT:g}"
+            )
+        if zmq_url is not None and not isinstance(zmq_url, str):
+            raise InvalidParameterError(
+                "zmq_url", zmq_url, "a ZMQ address like tcp://127.0.0.1:6000"
+            )
+        if zmq_url is None:
+            check_host(host, min(timeout, RESOLVE_TIMEOUT))
+        self.model = robot_model(model)
         self._closed = False
         try:
             if zmq_url is None:
@@ -151,7 +187,9 @@ class DeltaViewer:
 
     def set_payload(self, visible: bool, mass: float | None = None) -> None:
         """Show (or hide) the payload under the platform; ``mass`` [kg] sets its size."""
-        self._drawing().set_payload(visible, positive_or_none("mass", mass, "kg"))
+        if not isinstance(visible, (bool, np.bool_)):
+            raise InvalidParameterError("visible", visible, "True or False (the size is mass=)")
+        self._drawing().set_payload(bool(visible), positive_or_none("mass", mass, "kg"))
 
     def draw_path(
         self, name: str, points: ArrayLike, color: int = ACTUAL_COLOR, linewidth: float = 2.0
@@ -163,7 +201,8 @@ class DeltaViewer:
         if not isinstance(name, str) or not name or "/" in name:
             raise InvalidParameterError("name", name, "a non-empty name without '/'")
         path = array("points", points, (None, 3), "m")
-        self._drawing().draw_path(name, path, int(color), float(linewidth))
+        rgb = positive_int("color", color, 0, 0xFFFFFF)
+        self._drawing().draw_path(name, path, rgb, positive("linewidth", linewidth, "px"))
 
     def delete_path(self, name: str) -> None:
         """Remove a path drawn by :meth:`draw_path`."""
@@ -221,6 +260,7 @@ class DeltaViewer:
         *,
         payload_mass: float | None = None,
         play: bool = True,
+        max_frames: int = MAX_FRAMES,
     ) -> int:
         """Load a run as a Meshcat animation in the page (play, pause and scrub in the
         browser's "Animations" menu); arguments as for :func:`export_html`. Returns
@@ -229,7 +269,8 @@ class DeltaViewer:
         run = Run.check(
             self.model, times, qs, desired_path, actual_path, payload_active, payload_mass
         )
-        return load_run(self._drawing(), run, rate, play)
+        frames = frame_count(run.times, rate, max_frames)
+        return load_run(self._drawing(), run, rate, bool(play), frames)
 
     def static_html(self) -> str:
         """The current scene (and animation) as one self-contained HTML page."""
@@ -245,6 +286,8 @@ class DeltaViewer:
 
         ``poll`` [s]: interval between checks (a foreign server: its own wait, no timeout).
         """
+        timeout = None if timeout is None else non_negative("timeout", timeout, "s")
+        poll = positive("poll", poll, "s")
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
             n = self.clients()
@@ -311,6 +354,8 @@ class LiveStreamer:
         speed: float | None = 1.0,
         trace: bool = True,
     ) -> None:
+        if not isinstance(viewer, DeltaViewer):
+            raise InvalidParameterError("viewer", viewer, "a DeltaViewer")
         self.viewer = viewer
         self.period = 1.0 / positive("fps", fps, "1/s")
         self.speed = positive_or_none("speed", speed)
@@ -329,7 +374,7 @@ class LiveStreamer:
         or not; None leaves it). Returns True if it was drawn."""
         self.viewer._drawing()  # ViewerError once the viewer is closed
         qf = vector("q", q, self.viewer.model.model.nq, "rad")
-        t = float(t)
+        t = real("t", t, "s")
         now = time.perf_counter()
         if self._t0 is None:
             self._t0, self._wall0 = t, now

@@ -26,6 +26,7 @@ __all__ = [
     "DEFAULT_PAYLOAD_MASS",
     "Scene",
     "matrix",
+    "decimate",
 ]
 
 #: Meshcat path of everything delta-pin draws.
@@ -58,7 +59,7 @@ def _hex_color(rgba: ArrayLike) -> tuple[int, float]:
     return (r << 16) | (g << 8) | b, alpha
 
 
-def _decimate(points: Array, limit: int) -> Array:
+def decimate(points: Array, limit: int) -> Array:
     """At most ``limit`` points of a polyline, evenly spaced in index, ends kept."""
     if len(points) <= limit:
         return points
@@ -206,7 +207,7 @@ class Scene:
         """Draw (or replace) the polyline ``delta/paths/<name>`` through points (N, 3) [m]."""
         if len(points) < 2:
             points = np.vstack([points, points])
-        points = _decimate(points, MAX_PATH_POINTS)
+        points = decimate(points, MAX_PATH_POINTS)
         line = mg.Line(
             mg.PointsGeometry(np.ascontiguousarray(points.T, dtype=np.float32)),
             mg.LineBasicMaterial(color=int(color), linewidth=float(linewidth)),

@@ -10,6 +10,7 @@ import contextlib
 import os
 import selectors
 import signal
+import socket
 import subprocess
 import sys
 import tempfile
@@ -27,6 +28,8 @@ __all__ = [
     "DEFAULT_HOST",
     "DEFAULT_WEB_PORT",
     "DEFAULT_ZMQ_PORT",
+    "RESOLVE_TIMEOUT",
+    "check_host",
     "Server",
     "start_server",
     "stop_server",
@@ -39,6 +42,13 @@ DEFAULT_HOST = "127.0.0.1"
 #: First ports tried by a new server (the next free ones are taken if these are busy).
 DEFAULT_WEB_PORT = 7000
 DEFAULT_ZMQ_PORT = 6000
+#: Longest wait for the web host's name to resolve [s].
+RESOLVE_TIMEOUT = 5.0
+
+_VALID_HOST = (
+    "an IP address or host name of this machine, without a port (127.0.0.1, the default, "
+    "serves this machine only; 0.0.0.0 every network interface)"
+)
 
 _SERVER_MARKER = "# delta-pin meshcat server"
 
@@ -214,6 +224,46 @@ class Server:
         return f"the meshcat server has stopped (exit code {self.proc.returncode})" + log_tail(
             self.log, 500
         )
+
+
+def check_host(host: str, timeout: float = RESOLVE_TIMEOUT) -> None:
+    """:class:`~delta_pin.errors.ViewerError` at once unless the web server can listen on
+    ``host``: the name resolves within ``timeout`` seconds to an address of this machine."""
+    found: dict[str, Any] = {}
+    name = repr(host if len(host) <= 80 else host[:77] + "...")
+
+    def resolve() -> None:
+        try:
+            found["infos"] = socket.getaddrinfo(
+                host, None, type=socket.SOCK_STREAM, flags=socket.AI_PASSIVE
+            )
+        except (OSError, UnicodeError, ValueError) as exc:
+            found["error"] = exc
+
+    # getaddrinfo cannot be interrupted: it waits in a thread left behind on a timeout.
+    worker = threading.Thread(target=resolve, name="delta-pin resolve host", daemon=True)
+    worker.start()
+    worker.join(timeout)
+    if worker.is_alive():
+        raise ViewerError(f"host {name} did not resolve within {timeout:g} s: {_VALID_HOST}")
+    if "error" in found:
+        exc = found["error"]
+        why = exc.strerror if isinstance(exc, OSError) and exc.strerror else exc
+        raise ViewerError(f"host {name} does not resolve ({why}): {_VALID_HOST}") from exc
+    infos = found["infos"]
+    last: OSError | None = None
+    for family, kind, proto, _, address in infos:
+        try:
+            with socket.socket(family, kind, proto) as probe:
+                probe.bind(address)  # port 0: any free one, released at once
+            return
+        except OSError as exc:
+            last = exc
+    addresses = ", ".join(sorted({str(info[4][0]) for info in infos}))
+    why = f" ({last.strerror})" if last is not None and last.strerror else ""
+    raise ViewerError(
+        f"host {name} ({addresses}) is not an address of this machine{why}: {_VALID_HOST}"
+    )
 
 
 def start_server(
