@@ -30,6 +30,7 @@ from delta_pin.view import (
     export_html,
     play_file,
     running_servers,
+    scene_html,
 )
 from delta_pin.view import export as export_module
 from delta_pin.view.animation import MAX_FRAMES, frame_count
@@ -261,6 +262,9 @@ def test_numpy_scalars_are_accepted_wherever_a_number_is(
     shown = play_file(run["path"], speed=np.float32(8), viewer=viewer, repeat=np.int64(1))
     assert shown >= 1
     assert export_file(run["path"], tmp_path / "b.html", np.float32(30), model=dm).is_file()
+    assert "<title>" in scene_html(
+        dm, payload=np.bool_(True), paths=[("p", run["x"], np.uint32(9))]
+    )
 
 
 def test_numbers_of_the_wrong_kind_are_refused_for_the_right_reason(
@@ -301,6 +305,10 @@ def test_numbers_of_the_wrong_kind_are_refused_for_the_right_reason(
         ("t", "finite number", lambda: LiveStreamer(viewer).update(np.inf, q[0])),
         ("viewer", "DeltaViewer", lambda: LiveStreamer("viewer")),
         ("fps", "> 0", lambda: viewer.stream(t, q, fps=0)),
+        ("color", "0..16777215", lambda: scene_html(dm, paths=[("p", run["x"], -1)])),
+        ("name", "without '/'", lambda: scene_html(dm, paths=[("a/b", run["x"], 0)])),
+        ("paths", "(name, points", lambda: scene_html(dm, paths=[("p", run["x"])])),
+        ("payload", "True or False", lambda: scene_html(dm, payload=0.5)),
     ]
     for name, why, call in refusals:
         with pytest.raises(InvalidParameterError) as err:

@@ -50,12 +50,23 @@ def scene_html(
     ``paths``: (name, points (N, 3) [m], colour 0xRRGGBB) polylines to draw. No server.
     """
     dm = robot_model(model)
+    home = vector("q", dm.assemble(np.zeros(3)) if q is None else q, dm.model.nq, "rad")
+    if not isinstance(payload, (bool, np.bool_)):
+        raise InvalidParameterError("payload", payload, "True or False")
+    drawn = []
+    for entry in paths:
+        if not (isinstance(entry, tuple) and len(entry) == 3):
+            raise InvalidParameterError("paths", entry, "(name, points (N, 3) [m], 0xRRGGBB)")
+        name, points, color = entry
+        if not isinstance(name, str) or not name or "/" in name:
+            raise InvalidParameterError("name", name, "a non-empty name without '/'")
+        rgb = positive_int("color", color, 0, 0xFFFFFF)
+        drawn.append((name, array(name, points, (None, 3), "m"), rgb))
     scene = _offline_scene(dm)
-    home = dm.assemble(np.zeros(3)) if q is None else q
-    scene.display(vector("q", home, dm.model.nq, "rad"))
-    scene.set_payload(payload)
-    for name, points, color in paths:
-        scene.draw_path(name, array(name, points, (None, 3), "m"), int(color))
+    scene.display(home)
+    scene.set_payload(bool(payload))
+    for name, points, rgb in drawn:
+        scene.draw_path(name, points, rgb)
     return _page(scene, "delta-pin")
 
 
