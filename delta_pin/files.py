@@ -33,6 +33,20 @@ __all__ = [
 MANIFEST = "manifest.json"
 
 
+def _make_folder(folder: Path) -> None:
+    """Create ``folder`` and its parents; :class:`ModelFileError` naming what is in the way."""
+    for parent in (folder, *folder.parents):
+        if parent.exists():
+            if not parent.is_dir():
+                raise ModelFileError(parent, "a file stands where a folder is needed")
+            break
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except (OSError, ValueError) as exc:
+        reason = getattr(exc, "strerror", None) or exc
+        raise ModelFileError(folder, f"cannot create the folder: {reason}") from exc
+
+
 def _pid_alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -62,10 +76,7 @@ def atomic_write(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[A
     if mode not in ("w", "wb"):
         raise InvalidParameterError("mode", mode, "'w' or 'wb'")
     final = Path(path)
-    try:
-        final.parent.mkdir(parents=True, exist_ok=True)
-    except (OSError, ValueError) as exc:
-        raise ModelFileError(final.parent, f"cannot create the folder: {exc}") from exc
+    _make_folder(final.parent)
     if final.is_dir():
         raise ModelFileError(final, "a folder stands where the file is to be written")
     _remove_stale_temporaries(final)
@@ -79,8 +90,11 @@ def atomic_write(path: str | os.PathLike[str], mode: str = "w") -> Iterator[IO[A
             raise ModelFileError(final, f"cannot write: {exc.strerror or exc}") from exc
         with fh:
             yield fh
-            fh.flush()
-            os.fsync(fh.fileno())
+            try:
+                fh.flush()
+                os.fsync(fh.fileno())
+            except OSError as exc:  # e.g. the disk is full
+                raise ModelFileError(final, f"cannot write: {exc.strerror or exc}") from exc
         try:
             os.replace(tmp, final)
         except OSError as exc:
@@ -107,6 +121,21 @@ def _sha256(path: Path) -> str:
 
 
 @contextlib.contextmanager
+def _signals_deferred() -> Iterator[None]:
+    """Hold SIGINT and SIGTERM until the block ends (they are delivered then)."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    try:
+        previous = signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    except (AttributeError, ValueError, OSError):  # no pthread_sigmask here
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
+@contextlib.contextmanager
 def staged_folder(out: str | os.PathLike[str], about: dict[str, Any]) -> Iterator[Path]:
     """Build a results folder in a staging folder beside ``out`` and swap it in whole.
 
@@ -119,14 +148,12 @@ def staged_folder(out: str | os.PathLike[str], about: dict[str, Any]) -> Iterato
     final = Path(out)
     if final.exists() and not final.is_dir():
         raise ModelFileError(final, "a file stands where the results folder is to be written")
-    try:
-        final.parent.mkdir(parents=True, exist_ok=True)
-    except (OSError, ValueError) as exc:
-        raise ModelFileError(final.parent, f"cannot create the folder: {exc}") from exc
-    for stale in final.parent.glob(f".{final.name}.*.staging"):
-        pid = stale.name[len(final.name) + 2 : -8]
-        if pid.isdigit() and not _pid_alive(int(pid)):
-            shutil.rmtree(stale, ignore_errors=True)
+    _make_folder(final.parent)
+    for suffix in (".staging", ".old"):  # left by a SIGKILL: no handler could run
+        for stale in final.parent.glob(f".{final.name}.*{suffix}"):
+            pid = stale.name[len(final.name) + 2 : -len(suffix)]
+            if pid.isdigit() and not _pid_alive(int(pid)):
+                shutil.rmtree(stale, ignore_errors=True)
     stage = final.with_name(f".{final.name}.{os.getpid()}.staging")
     old = final.with_name(f".{final.name}.{os.getpid()}.old")
     try:
@@ -143,15 +170,19 @@ def staged_folder(out: str | os.PathLike[str], about: dict[str, Any]) -> Iterato
         }
         manifest = {**about, "complete": True, "files": files}
         write_text_atomic(stage / MANIFEST, json.dumps(manifest, indent=2, sort_keys=True) + "\n")
-        if final.exists():
-            os.replace(final, old)
-        os.replace(stage, final)
-    except BaseException:
+        with _signals_deferred():  # the swap and the removal of the old folder are one step
+            if final.exists():
+                os.replace(final, old)
+            os.replace(stage, final)
+            shutil.rmtree(old, ignore_errors=True)
+    except BaseException:  # Python runs a signal's handler late: possibly mid-swap
         shutil.rmtree(stage, ignore_errors=True)
-        if old.exists() and not final.exists():
-            os.replace(old, final)
+        if old.exists():
+            if final.exists():  # the new folder is in place: the old one is garbage
+                shutil.rmtree(old, ignore_errors=True)
+            else:
+                os.replace(old, final)
         raise
-    shutil.rmtree(old, ignore_errors=True)
 
 
 def read_manifest(folder: str | os.PathLike[str], verify: bool = True) -> dict[str, Any]:

@@ -4,6 +4,7 @@ names the input and what is valid. Inside the package, values that passed are tr
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
@@ -33,16 +34,35 @@ __all__ = [
 
 
 def real(name: str, value: Any, unit: str = "") -> float:
-    """A finite real number (Python or numpy scalar, not bool) as a float."""
+    """A finite real number as a float: a Python, numpy or ``numbers.Real`` scalar (e.g. a
+    Fraction) or a 0-d numeric array; not a bool, a complex number or a string."""
     u = f" [{unit}]" if unit else ""
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.number)):
-        raise InvalidParameterError(name, value, f"a finite number{u}")
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
+        value = value[()]
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.number)):
+        kind = "a complex" if isinstance(value, (complex, np.complexfloating)) else "not a"
+        raise InvalidParameterError(name, value, f"a finite real number{u} ({kind} number)")
     if isinstance(value, np.complexfloating):
-        raise InvalidParameterError(name, value, f"a finite real number{u}")
-    v = float(value)
+        raise InvalidParameterError(name, value, f"a finite real number{u} (a complex number)")
+    try:
+        v = float(value)
+    except (OverflowError, ValueError) as exc:
+        raise InvalidParameterError(name, value, f"a finite number{u}") from exc
     if not math.isfinite(v):
         raise InvalidParameterError(name, value, f"a finite number{u}")
     return v
+
+
+def _floats(value: Any) -> Array:
+    """``value`` as a float64 array; ValueError for complex, text or other non-numbers."""
+    arr = np.asarray(value)
+    if arr.dtype.kind not in "biufO":
+        raise ValueError(f"not numbers ({arr.dtype})")
+    if arr.dtype.kind == "O" and any(
+        isinstance(v, (str, bytes, complex, np.complexfloating)) for v in arr.flat
+    ):
+        raise ValueError("not real numbers")
+    return arr.astype(float)
 
 
 def positive(name: str, value: Any, unit: str = "") -> float:
@@ -100,7 +120,7 @@ def vector(name: str, value: Any, size: int = 3, unit: str = "") -> Array:
     u = f" [{unit}]" if unit else ""
     valid = f"{size} finite numbers{u}"
     try:
-        arr = np.asarray(value, dtype=float)
+        arr = _floats(value)
     except (TypeError, ValueError, OverflowError) as exc:
         raise InvalidInputError(name, _shown(value), valid) from exc
     if arr.shape != (size,):
@@ -116,7 +136,7 @@ def array(name: str, value: Any, shape: Sequence[int | None], unit: str = "") ->
     dims = ", ".join("N" if n is None else str(n) for n in shape)
     valid = f"finite numbers{u} of shape ({dims}{',' if len(shape) == 1 else ''})"
     try:
-        arr = np.asarray(value, dtype=float)
+        arr = _floats(value)
     except (TypeError, ValueError, OverflowError) as exc:
         raise InvalidInputError(name, _shown(value), valid) from exc
     if arr.ndim != len(shape) or any(
@@ -155,7 +175,7 @@ def samples(name: str, value: Any, unit: str = "") -> tuple[Array, bool]:
     ``value`` was a scalar (callers return a scalar's result unbatched)."""
     u = f" [{unit}]" if unit else ""
     try:
-        arr = np.asarray(value, dtype=float)
+        arr = _floats(value)
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(name, _shown(value), f"real numbers{u}") from exc
     if arr.ndim > 1:
@@ -179,7 +199,7 @@ def series(
     u = f" [{unit}]" if unit else ""
     shape = "(N,)" if width is None else f"(N, {width})"
     try:
-        arr = np.asarray(value, dtype=float)
+        arr = _floats(value)
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(name, _shown(value), f"real numbers{u} of shape {shape}") from exc
     if arr.ndim != (1 if width is None else 2) or (width is not None and arr.shape[1] != width):
@@ -203,7 +223,7 @@ def rows(name: str, value: Any, size: int = 3, unit: str = "") -> tuple[Array, b
     (N, size), and whether a single vector was given."""
     u = f" [{unit}]" if unit else ""
     try:
-        arr = np.asarray(value, dtype=float)
+        arr = _floats(value)
     except (TypeError, ValueError, OverflowError) as exc:
         raise InvalidInputError(name, _shown(value), f"shape ({size},) or (N, {size}){u}") from exc
     single = arr.shape == (size,)

@@ -54,8 +54,8 @@ def test_atomic_write_refuses_a_folder_in_place_of_the_file(tmp_path: Path) -> N
 
 def test_atomic_write_under_a_regular_file_is_a_typed_error(tmp_path: Path) -> None:
     (tmp_path / "f").write_text("")
-    with pytest.raises(ModelFileError):
-        write_text_atomic(tmp_path / "f" / "a.txt", "x")
+    with pytest.raises(ModelFileError, match="a file stands where a folder is needed"):
+        write_text_atomic(tmp_path / "f" / "deeper" / "a.txt", "x")
 
 
 def test_staged_folder_swaps_in_whole_and_lists_its_files(tmp_path: Path) -> None:

@@ -142,8 +142,12 @@ def test_output_locations_that_cannot_be_written_are_typed_errors(
     t, q = run["t"], run["q"]
     for out, where, why in (
         (tmp_path / "dir.html", tmp_path / "dir.html", "folder stands"),
-        (tmp_path / "file" / "x.html", tmp_path / "file", "cannot create the folder"),
-        (tmp_path / "file" / "a" / "x.html", tmp_path / "file", "cannot create the folder"),
+        (tmp_path / "file" / "x.html", tmp_path / "file", "a file stands where a folder is needed"),
+        (
+            tmp_path / "file" / "a" / "x.html",
+            tmp_path / "file",
+            "a file stands where a folder is needed",
+        ),
     ):
         for export in (
             lambda o: export_html(o, t, q, model=dm),
@@ -301,7 +305,7 @@ def test_numbers_of_the_wrong_kind_are_refused_for_the_right_reason(
         ("linewidth", "> 0", lambda: viewer.draw_path("p", run["x"], linewidth="2")),
         ("timeout", ">= 0", lambda: viewer.wait_for_browser(-1.0)),
         ("poll", "> 0", lambda: viewer.wait_for_browser(0.0, poll=0)),
-        ("t", "finite number", lambda: LiveStreamer(viewer).update("0.1", q[0])),
+        ("t", "finite real number", lambda: LiveStreamer(viewer).update("0.1", q[0])),
         ("t", "finite number", lambda: LiveStreamer(viewer).update(np.inf, q[0])),
         ("viewer", "DeltaViewer", lambda: LiveStreamer("viewer")),
         ("fps", "> 0", lambda: viewer.stream(t, q, fps=0)),
