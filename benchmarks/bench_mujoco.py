@@ -5,7 +5,7 @@ at 1 kHz with zero-order hold along the default pick-and-place cycle
 (:func:`delta_pin.trajectory.cycle.default_cycle`, 9.8 s), run by
 :func:`delta_pin.sim.runner.run_closed_loop` (``record_every=1``, the defaults) on
 
-* ours: :class:`delta_pin.dynamics.plant.FullPlant` (rigid closures, ``pin.constraintDynamics``),
+* ours: :class:`delta_pin.dynamics.FullPlant` (rigid closures, ``pin.constraintDynamics``),
   each integrator of :data:`delta_pin.dynamics.integrator.INTEGRATORS` (rk4, semi-implicit),
   default Baumgarte gains and proximal settings;
 * MuJoCo: :class:`delta_pin.dynamics.mujoco_plant.MujocoPlant` on the exported MJCF
@@ -82,10 +82,10 @@ import numpy as np
 import pinocchio as pin
 
 import controllers as ctl
+from delta_pin.dynamics import FullPlant
 from delta_pin.dynamics import integrator as integrator_module
 from delta_pin.dynamics.integrator import INTEGRATORS as OUR_INTEGRATORS
 from delta_pin.dynamics.mujoco_plant import MujocoPlant, import_mujoco
-from delta_pin.dynamics.plant import FullPlant
 from delta_pin.errors import SimulationDivergedError
 from delta_pin.sim.runner import run_closed_loop
 from delta_pin.trajectory.cycle import CartesianTrajectory, SampledReference, default_cycle

@@ -18,8 +18,8 @@ import numpy as np
 import pinocchio as pin
 
 from delta_pin import kinematics as kin
+from delta_pin.dynamics import FullPlant, SimplifiedPlant
 from delta_pin.dynamics.paper_model import PaperModel
-from delta_pin.dynamics.plant import FullPlant, SimplifiedPlant
 
 
 def best(fn, number: int, repeat: int = 7) -> float:

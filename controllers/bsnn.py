@@ -26,7 +26,7 @@ from bisect import bisect_right
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from delta_pin.errors import ControllerConfigError, InvalidInputError
 
@@ -176,7 +176,7 @@ def bspline_basis(x: ArrayLike, knots: ArrayLike, order: int) -> Array:
     return b[0] if xa.ndim == 0 else b
 
 
-def _pieces(lam: Array, order: int) -> tuple[Array, Array, Array, Array]:
+def _pieces(lam: Array, order: int) -> tuple[Array, Array, Array, NDArray[np.intp]]:
     """The basis as polynomial pieces, for the fast path of :meth:`BSNN.learn`.
 
     Piece p = 1, ..., n - 1 is the knot interval [lambda_{p-1}, lambda_p]; piece

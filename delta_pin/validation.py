@@ -19,6 +19,7 @@ __all__ = [
     "positive_or_none",
     "positive_int",
     "vector",
+    "numbers",
     "choice",
     "choices",
     "known_keys",
@@ -96,6 +97,36 @@ def vector(name: str, value: Any, size: int = 3, unit: str = "") -> Array:
         raise InvalidInputError(name, arr, f"{valid}, got shape {arr.shape}")
     if not np.isfinite(arr).all():
         raise InvalidInputError(name, arr, valid)
+    return arr
+
+
+def numbers(
+    name: str,
+    value: Any,
+    size: int,
+    unit: str = "",
+    *,
+    minimum: float | None = None,
+    broadcast: bool = False,
+) -> Array:
+    """A parameter of ``size`` finite numbers, each >= ``minimum`` (when given), as a float64
+    array of shape (size,); with ``broadcast``, one number stands for all ``size``.
+    :class:`InvalidParameterError` otherwise (:func:`vector` is its input twin)."""
+    u = f" [{unit}]" if unit else ""
+    bound = "" if minimum is None else f" >= {minimum:g}"
+    valid = f"{'one number or ' if broadcast else ''}{size} finite numbers{bound}{u}"
+    if isinstance(value, (str, bytes)):
+        raise InvalidParameterError(name, value, valid)
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidParameterError(name, _shown(value), valid) from exc
+    if broadcast and arr.shape == ():
+        arr = np.full(size, float(arr))
+    if arr.shape != (size,) or not np.isfinite(arr).all():
+        raise InvalidParameterError(name, value, valid)
+    if minimum is not None and not (arr >= minimum).all():
+        raise InvalidParameterError(name, value, valid)
     return arr
 
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from delta_pin import kinematics as kin
+from delta_pin.dynamics import Encoder, Friction, FullPlant, Payload, SimplifiedPlant
 from delta_pin.dynamics.paper_model import PaperModel
-from delta_pin.dynamics.plant import Encoder, Friction, FullPlant, Payload, SimplifiedPlant
 from delta_pin.errors import (
     ClosureViolationError,
     InvalidInputError,
@@ -201,6 +201,79 @@ def test_convergence_order_of_both_integrators() -> None:
         errors = [np.abs(run(dt, integrator) - reference).max() for dt in (4e-3, 2e-3, 1e-3)]
         orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
         assert orders.min() > expected - 0.5, (integrator, errors, orders)
+
+
+def test_convergence_order_of_the_simplified_plant() -> None:
+    """The simplified plant steps Python floats through the same schemes as the full plant."""
+    q0 = kin.inverse_kinematics([0.05, 0.0, -0.65])
+    tau = PM.gravity(q0) + np.array([0.5, -0.3, 0.2])
+
+    def run(dt: float, integrator: str) -> np.ndarray:
+        plant = SimplifiedPlant(dt=dt, integrator=integrator)  # type: ignore[arg-type]
+        plant.reset(q0, [0.3, -0.2, 0.1])
+        for _ in range(round(0.2 / dt)):
+            plant.step(tau)
+        return plant.actuated_position()
+
+    reference = run(1.25e-4, "rk4")
+    for integrator, expected in (("rk4", 4.0), ("midpoint", 2.0), ("semi-implicit", 1.0)):
+        errors = [np.abs(run(dt, integrator) - reference).max() for dt in (4e-3, 2e-3, 1e-3)]
+        orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+        assert orders.min() > expected - 0.3, (integrator, errors, orders)
+
+
+def test_simplified_plant_rk4_is_the_textbook_scheme() -> None:
+    """Against RK4 written here on numpy arrays and the model's public forward dynamics."""
+    q, dq = kin.inverse_kinematics([0.02, -0.03, -0.66]), np.array([0.4, -0.1, 0.2])
+    tau, dt = PM.gravity(q) + np.array([1.0, -0.5, 0.3]), 1e-3
+    plant = SimplifiedPlant(dt=dt)
+    plant.reset(q, dq)
+
+    def f(qq: np.ndarray, vv: np.ndarray) -> np.ndarray:
+        return PM.forward_dynamics(qq, vv, tau)
+
+    for _ in range(100):
+        plant.step(tau)
+        k1q, k1v = dq, f(q, dq)
+        k2q, k2v = dq + dt / 2 * k1v, f(q + dt / 2 * k1q, dq + dt / 2 * k1v)
+        k3q, k3v = dq + dt / 2 * k2v, f(q + dt / 2 * k2q, dq + dt / 2 * k2v)
+        k4q, k4v = dq + dt * k3v, f(q + dt * k3q, dq + dt * k3v)
+        q = q + dt / 6 * (k1q + 2 * k2q + 2 * k3q + k4q)
+        dq = dq + dt / 6 * (k1v + 2 * k2v + 2 * k3v + k4v)
+    np.testing.assert_allclose(plant.actuated_position(), q, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(plant.actuated_velocity(), dq, rtol=0, atol=1e-12)
+
+
+def test_friction_torque_is_its_law() -> None:
+    fr = Friction(viscous=(0.1, 0.2, 0.3), coulomb=(0.05, 0.0, 0.02), smoothing=0.05)
+    rng = np.random.default_rng(7)
+    for dq in rng.normal(0.0, 1.0, (50, 3)):
+        expected = -np.array([0.1, 0.2, 0.3]) * dq - np.array([0.05, 0.0, 0.02]) * np.tanh(
+            dq / 0.05
+        )
+        np.testing.assert_allclose(fr.torque(dq.tolist()), expected, rtol=1e-15, atol=1e-17)
+        assert float(np.dot(fr.torque(dq.tolist()), dq)) <= 0.0  # it only dissipates
+    assert Friction(viscous=0.1).torque([1.0, 1.0, 1.0]) == [-0.1, -0.1, -0.1]  # one for three
+    assert not Friction().active and Friction(passive_viscous=0.1).active
+
+
+def test_both_plants_apply_the_friction_law() -> None:
+    """With friction, each plant accelerates as without it under tau + Friction.torque(dq)."""
+    fr = Friction(viscous=(0.1, 0.2, 0.3), coulomb=0.05, smoothing=0.05)
+    q, dq = kin.inverse_kinematics([0.02, -0.03, -0.66]), np.array([0.4, -0.1, 0.2])
+    tau = PM.gravity(q)
+    effective = tau + np.array(fr.torque(dq.tolist()))
+    rough, smooth = FullPlant(friction=fr), FullPlant()
+    np.testing.assert_allclose(
+        rough.forward_dynamics(q, dq, tau), smooth.forward_dynamics(q, dq, effective), atol=1e-12
+    )
+    # semi-implicit Euler evaluates the acceleration once, at (q, dq): the same step
+    a, b = (SimplifiedPlant(friction=f, integrator="semi-implicit") for f in (fr, None))
+    a.reset(q, dq)
+    b.reset(q, dq)
+    a.step(tau)
+    b.step(effective)
+    np.testing.assert_allclose(a.actuated_velocity(), b.actuated_velocity(), rtol=0, atol=1e-15)
 
 
 def test_simplified_plant_integrates_the_paper_model() -> None:

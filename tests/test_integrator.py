@@ -1,4 +1,5 @@
-"""The generic integrator on example-robot-data's double pendulum, against plain Pinocchio."""
+"""The shared schemes (delta_pin.dynamics.schemes) on analytic problems, and the constrained
+integrator on example-robot-data's double pendulum against plain Pinocchio."""
 
 from __future__ import annotations
 
@@ -8,8 +9,92 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+from delta_pin.dynamics import schemes
 from delta_pin.dynamics.integrator import ConstrainedIntegrator
 from delta_pin.errors import InvalidParameterError
+
+ORDERS = {"rk4": 4.0, "midpoint": 2.0, "semi-implicit": 1.0}
+
+
+def _oscillator(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """A damped linear oscillator, ddq = -K q - C v: its exact solution is the matrix
+    exponential of the first-order system."""
+    return -np.array([4.0, 9.0, 1.0]) * q - 0.3 * v
+
+
+def _exact_oscillator(q0: np.ndarray, v0: np.ndarray, t: float) -> np.ndarray:
+    from scipy.linalg import expm
+
+    out = np.empty(3)
+    for i, k in enumerate((4.0, 9.0, 1.0)):
+        out[i] = (expm(np.array([[0.0, 1.0], [-k, -0.3]]) * t) @ [q0[i], v0[i]])[0]
+    return out
+
+
+@pytest.mark.parametrize("name", schemes.INTEGRATORS)
+def test_each_scheme_has_its_order_on_an_exact_solution(name: str) -> None:
+    q0, v0 = np.array([0.3, -0.2, 1.0]), np.array([0.5, 0.1, -0.4])
+    exact = _exact_oscillator(q0, v0, 1.0)
+    errors = []
+    for dt in (0.02, 0.01, 0.005):
+        q, v = q0.copy(), v0.copy()
+        for _ in range(round(1.0 / dt)):
+            q, v = schemes.SCHEMES[name](q, v, dt, _oscillator, schemes.ARRAYS)
+        errors.append(np.abs(q - exact).max())
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert abs(orders - ORDERS[name]).max() < 0.15, (errors, orders)
+
+
+@pytest.mark.parametrize("name", schemes.INTEGRATORS)
+def test_floats_and_arrays_are_the_same_scheme(name: str) -> None:
+    """The simplified plant steps lists of floats, the full plant numpy arrays: one scheme."""
+    q0, v0 = np.array([0.3, -0.2, 1.0]), np.array([0.5, 0.1, -0.4])
+
+    def on_floats(q: list[float], v: list[float]) -> list[float]:
+        return _oscillator(np.array(q), np.array(v)).tolist()
+
+    qa, va = q0.copy(), v0.copy()
+    qf, vf = q0.tolist(), v0.tolist()
+    for _ in range(100):
+        qa, va = schemes.SCHEMES[name](qa, va, 0.01, _oscillator, schemes.ARRAYS)
+        qf, vf = schemes.SCHEMES[name](qf, vf, 0.01, on_floats, schemes.FLOATS3)
+    np.testing.assert_allclose(qf, qa, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(vf, va, rtol=0, atol=1e-15)
+
+
+def _ball_pendulum() -> pin.Model:
+    """A rigid body on a spherical joint (nq = 4 > nv = 3): configurations move by
+    pin.integrate, so the schemes run on the Lie group."""
+    model = pin.Model()
+    joint = model.addJoint(0, pin.JointModelSpherical(), pin.SE3.Identity(), "ball")
+    inertia = pin.Inertia(2.0, np.array([0.05, 0.0, -0.3]), np.diag([0.02, 0.03, 0.01]))
+    model.appendBodyToJoint(joint, inertia, pin.SE3.Identity())
+    return model
+
+
+@pytest.mark.parametrize(
+    ("name", "order"), [("rk4", 2.0), ("midpoint", 2.0), ("semi-implicit", 1.0)]
+)
+def test_orders_on_a_lie_group(name: str, order: float) -> None:
+    """On a ball joint the stage increments q (+) h v_i live in different tangent spaces and
+    RK4 sums them as if in one: second order there (the Delta's one-dof joints get 4)."""
+    model = _ball_pendulum()
+    q0 = pin.integrate(model, pin.neutral(model), np.array([0.4, -0.3, 0.2]))
+    v0 = np.array([1.0, 0.5, -2.0])
+
+    def run(dt: float, scheme: str) -> np.ndarray:
+        integ = ConstrainedIntegrator(model, dt=dt, integrator=scheme)  # type: ignore[arg-type]
+        q, v = q0.copy(), v0.copy()
+        for _ in range(round(0.4 / dt)):
+            q, v = integ.step(q, v, np.zeros(3))
+        assert abs(np.linalg.norm(q) - 1.0) < 1e-12  # still a unit quaternion
+        return q
+
+    reference = run(2.5e-5, "rk4")
+    errors = [pin.difference(model, run(dt, name), reference) for dt in (4e-3, 2e-3, 1e-3)]
+    sizes = np.array([np.abs(e).max() for e in errors])
+    orders = np.log2(sizes[:-1] / sizes[1:])
+    assert abs(orders - order).max() < 0.2, (sizes, orders)
 
 
 def _erd_file(relative: str) -> Path:

@@ -376,7 +376,7 @@ def _run_pd(plant, q_d: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def cycle_runs() -> dict[str, object]:
-    from delta_pin.dynamics.plant import FullPlant
+    from delta_pin.dynamics import FullPlant
 
     q_d = _reference_angles()
     mjp = MujocoPlant(dt=CYCLE_DT, integrator="RK4", solref=CYCLE_SOLREF, solimp=CYCLE_SOLIMP)
@@ -433,7 +433,7 @@ def test_mujoco_follows_pinocchio_on_a_pd_pick_and_place(cycle_runs) -> None:
 def test_the_cross_check_sees_a_one_percent_mass_error(cycle_runs) -> None:
     """The same MuJoCo run with the platform 1 % heavier leaves the tolerance: the
     cross-check does detect modelling errors of that size."""
-    from delta_pin.dynamics.plant import Payload
+    from delta_pin.dynamics import Payload
 
     mjp = cycle_runs["plant"]
     mjp.set_payload(Payload(0.01 * P.m_p))
@@ -482,7 +482,7 @@ def test_plant_settings_and_closure_gains() -> None:
 
 
 def test_plant_payload_changes_the_mass_matrix_like_fullplant() -> None:
-    from delta_pin.dynamics.plant import FullPlant, Payload
+    from delta_pin.dynamics import FullPlant, Payload
 
     payload = Payload.box(1.0, (0.1, 0.08, 0.05), (0.01, -0.02, -0.03))
     plant, full = MujocoPlant(), FullPlant()
@@ -532,7 +532,7 @@ def test_plant_without_mujoco_names_the_install(monkeypatch: pytest.MonkeyPatch)
 def test_mujoco_follows_pinocchio_over_the_whole_default_cycle() -> None:
     """The same cross-check over the whole 9.8 s pick-and-place cycle of the paper's
     scenario 1 (all its moves and rests), PD-held, RK4 at 0.1 ms on both sides."""
-    from delta_pin.dynamics.plant import FullPlant
+    from delta_pin.dynamics import FullPlant
     from delta_pin.trajectory.cycle import default_cycle
 
     q_d = default_cycle().precompute(CYCLE_DT).q

@@ -15,7 +15,7 @@ import pytest
 import controllers as ctl
 from delta_pin import kinematics as kin
 from delta_pin.cli import main
-from delta_pin.dynamics.plant import FullPlant, Payload, SimplifiedPlant
+from delta_pin.dynamics import FullPlant, Payload, SimplifiedPlant
 from delta_pin.errors import (
     ControllerConfigError,
     InvalidInputError,

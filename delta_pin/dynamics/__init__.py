@@ -1,12 +1,18 @@
 """Dynamics: the paper's simplified model, the plants (simplified, full closed-loop, MuJoCo),
-the constrained integrator, payload, friction and encoders, and the model comparison."""
+the integration schemes and the constrained integrator, payload, friction and encoders, and
+the model comparison."""
 
 from __future__ import annotations
 
+from .base import Plant
 from .comparison import ModelComparison, compare_models
+from .encoder import Encoder
+from .friction import Friction
+from .full_plant import FullPlant
 from .integrator import ConstrainedIntegrator
 from .paper_model import PaperModel
-from .plant import Encoder, Friction, FullPlant, Payload, Plant, SimplifiedPlant
+from .payload import Payload
+from .simplified_plant import SimplifiedPlant
 
 __all__ = [
     "PaperModel",

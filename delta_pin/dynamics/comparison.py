@@ -22,8 +22,8 @@ from ..robot.model import MASS_MODELS, MassModel
 from ..robot.parameters import DeltaParameters
 from ..trajectory.cycle import CartesianTrajectory, default_cycle
 from ..typing import Array
+from .full_plant import FullPlant
 from .paper_model import PaperModel
-from .plant import FullPlant
 
 __all__ = ["ModelComparison", "compare_models", "plot_comparison", "write_comparison"]
 
@@ -98,7 +98,7 @@ def compare_models(
     paper = PaperModel(p)
     plant = FullPlant(params=p, mass_model=mass_model)
     if payload:
-        from .plant import Payload
+        from .payload import Payload
 
         plant.set_payload(Payload(payload))
     traj = default_cycle(p) if trajectory is None else trajectory

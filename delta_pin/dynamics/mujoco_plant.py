@@ -1,7 +1,7 @@
 """The Delta simulated by MuJoCo, on the MJCF of :mod:`delta_pin.mjcf`.
 
 :class:`MujocoPlant` is a thin, typed wrapper with the interface of the Pinocchio
-plant (:class:`~delta_pin.plant.FullPlant`, the ``Plant`` protocol):
+plant (:class:`~delta_pin.dynamics.full_plant.FullPlant`, the ``Plant`` protocol):
 ``reset(q_act)``, ``step(tau)``, ``actuated_position()``, ``actuated_velocity()``,
 ``measure()``, ``platform_position()``, ``set_payload()``, ``time``, ``dt``. It is the
 second opinion of the benchmarks: the same robot through another simulator (soft
@@ -36,7 +36,7 @@ from ..robot.parameters import DeltaParameters
 from ..typing import Array
 
 if TYPE_CHECKING:
-    from .plant import Payload
+    from .payload import Payload
 
 __all__ = ["MujocoPlant", "INTEGRATORS", "import_mujoco", "full_mass_matrix"]
 
@@ -290,7 +290,7 @@ class MujocoPlant:
         return d * d * k, d * b
 
     def set_payload(self, payload: Payload | None) -> None:
-        """Fix a rigid payload (:class:`~delta_pin.plant.Payload`: mass [kg], centre of
+        """Fix a rigid payload (:class:`~delta_pin.dynamics.payload.Payload`: mass [kg], centre of
         mass [m] in the platform frame, inertia [kg m^2]) to the platform; ``None``
         removes it. Takes effect at the next step."""
         import pinocchio as pin

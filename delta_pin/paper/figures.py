@@ -48,7 +48,6 @@ CONTROLLER_STYLE: dict[str, tuple[str, str]] = {
     "pd-gravity": ("tab:purple", "PD + gravity"),
     "computed-torque": ("tab:orange", "Computed torque"),
 }
-_PAYLOAD_SHADE = {"color": "tab:red", "alpha": 0.08, "lw": 0}
 _DPI = 110
 
 
@@ -64,7 +63,9 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = _DPI) -> Path:
 
 def _shade_payload(ax: Axes, intervals: Sequence[tuple[float, float]], label: bool) -> None:
     for i, (a, b) in enumerate(intervals):
-        ax.axvspan(a, b, label="payload" if label and i == 0 else None, **_PAYLOAD_SHADE)
+        ax.axvspan(
+            a, b, color="tab:red", alpha=0.08, lw=0, label="payload" if label and i == 0 else None
+        )
 
 
 def _min_span(ax: Axes, span: float) -> None:

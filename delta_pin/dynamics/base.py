@@ -1,0 +1,49 @@
+"""What a closed-loop run needs from a plant, and the motor-torque check every plant makes."""
+
+from __future__ import annotations
+
+import math
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import InvalidInputError
+from ..typing import Array
+from .payload import Payload
+
+__all__ = ["Plant", "check_torque"]
+
+
+class Plant(Protocol):
+    """Three motor torques [N m] in, a fixed step dt [s], the motor state out."""
+
+    dt: float
+    time: float
+
+    def reset(self, q_act: ArrayLike, dq_act: ArrayLike | None = None) -> None: ...
+
+    def step(self, tau: ArrayLike) -> None: ...
+
+    def measure(self) -> tuple[Array, Array]: ...
+
+    def actuated_position(self) -> Array: ...
+
+    def actuated_velocity(self) -> Array: ...
+
+    def platform_position(self) -> Array: ...
+
+    def set_payload(self, payload: Payload | None) -> None: ...
+
+
+def check_torque(tau: ArrayLike, time: float) -> Array:
+    """Three finite motor torques [N m] as an array, or :class:`InvalidInputError` with the
+    simulated time [s]. Made at every step: cheaper than :func:`~delta_pin.validation.vector`."""
+    arr = np.asarray(tau, dtype=float)
+    if arr.shape != (3,):
+        raise InvalidInputError(
+            "tau", tau, f"expected three motor torques [N m], shape {arr.shape}"
+        )
+    if not (math.isfinite(arr[0]) and math.isfinite(arr[1]) and math.isfinite(arr[2])):
+        raise InvalidInputError("tau", tau, f"motor torques must be finite (t={time:.6f} s)")
+    return arr

@@ -1,0 +1,303 @@
+"""The full closed-loop Delta: Pinocchio's constrained dynamics on the cut tree."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike
+
+from ..errors import ClosureViolationError, InvalidInputError, SimulationDivergedError
+from ..robot.model import DeltaModel, MassModel
+from ..robot.parameters import DeltaParameters
+from ..typing import Array
+from ..validation import positive, positive_int, positive_or_none, vector
+from .base import check_torque
+from .encoder import Encoder
+from .friction import Friction
+from .integrator import ConstrainedIntegrator
+from .payload import Payload
+from .schemes import Integrator
+
+__all__ = ["FullPlant"]
+
+
+class FullPlant:
+    """The 21-joint cut tree with its six ball-joint closures (``pin.constraintDynamics``,
+    proximal solver, Baumgarte stabilisation), driven by three motor torques.
+
+    Args:
+        model: a :class:`DeltaModel` (default ``DeltaModel.load(params, mass_model)``);
+            the plant works on its own copy of the Pinocchio model (payloads edit it).
+        params: robot parameters when ``model`` is not given.
+        mass_model: ``"distributed"`` (default, rods with their own inertia) or
+            ``"lumped"`` (the paper's assumptions).
+        dt: integration step [s].
+        integrator: ``"rk4"`` (default), ``"midpoint"`` or ``"semi-implicit"`` (:mod:`.schemes`).
+        baumgarte: (Kp [1/s^2], Kd [1/s]) of the closures' stabilisation (the solver asks
+            for the relative acceleration -Kp e - Kd de/dt); default
+            :func:`~delta_pin.dynamics.integrator.default_baumgarte`.
+        projection_every: every so many steps, put the state exactly back on the closure
+            manifold (:meth:`project`); 0 (default) never.
+        proximal: (accuracy, mu, max_iter) of ``pin.ProximalSettings``.
+        friction, torque_limit [N m] (symmetric saturation), encoder: see the classes.
+        check_every: every so many steps, check the state is finite and closed.
+        divergence_residual: closure residual [m] taken as divergence
+            (:class:`SimulationDivergedError`).
+    """
+
+    def __init__(
+        self,
+        model: DeltaModel | None = None,
+        *,
+        params: DeltaParameters | None = None,
+        mass_model: MassModel = "distributed",
+        dt: float = 1e-3,
+        integrator: Integrator = "rk4",
+        baumgarte: tuple[float, float] | None = None,
+        projection_every: int = 0,
+        proximal: tuple[float, float, int] = (1e-12, 1e-10, 10),
+        friction: Friction | None = None,
+        torque_limit: float | None = None,
+        encoder: Encoder | None = None,
+        check_every: int = 100,
+        divergence_residual: float = 1e-4,
+    ) -> None:
+        self.dt = positive("dt", dt, "s")
+        if model is None:
+            model = DeltaModel.load(params, mass_model)
+        self.delta = model
+        self.params = model.params
+        self.mass_model = model.mass_model
+        self.model = model.model.copy()
+        self.integ = ConstrainedIntegrator(
+            self.model,
+            model.constraint_models,
+            dt=self.dt,
+            integrator=integrator,
+            baumgarte=baumgarte,
+            proximal=proximal,
+        )
+        self.integrator = self.integ.integrator
+        self.data = self.integ.data
+        self.baumgarte = self.integ.baumgarte
+        self.proximal = self.integ.proximal
+        self.constraint_models = self.integ.constraint_models
+        self.constraint_datas = self.integ.constraint_datas
+        self.projection_every = positive_int("projection_every", projection_every, minimum=0)
+        self.check_every = positive_int("check_every", check_every)
+        self.divergence_residual = positive("divergence_residual", divergence_residual, "m")
+        self.friction = friction if friction is not None and friction.active else None
+        self.torque_limit = positive_or_none("torque_limit", torque_limit, "N m")
+        self.encoder = encoder
+        self._motor_v = model.motor_v
+        self._motor_q = model.motor_q
+        self._platform_joint = model.platform_joint
+        self._platform_inertia = self.model.inertias[self._platform_joint].copy()
+        self._tau = np.zeros(self.model.nv)
+        self.payload: Payload | None = None
+        self.time = 0.0
+        self.steps = 0
+        self.q = model.assemble(np.zeros(3))
+        self.v = np.zeros(self.model.nv)
+        self.last_tau = np.zeros(3)
+
+    # ------------------------------------------------------------------ state
+
+    def reset(self, q_act: ArrayLike, dq_act: ArrayLike | None = None, time: float = 0.0) -> None:
+        """Put the robot at motor angles q_act [rad] (velocities dq_act [rad/s]), closed."""
+        self.q = self.delta.assemble(q_act)
+        self.v = (
+            np.zeros(self.model.nv)
+            if dq_act is None
+            else self.delta.assemble_velocity(self.q, dq_act)
+        )
+        self.time = float(time)
+        self.steps = 0
+        if self.encoder is not None:
+            self.encoder.reset()
+
+    def set_state(self, q: ArrayLike, v: ArrayLike, tolerance: float = 1e-6) -> None:
+        """Set the full state (21,) [m, rad], (21,) [m/s, rad/s]; :class:`ClosureViolationError`
+        if its closure residual exceeds ``tolerance`` [m, m/s]."""
+        qf = self.delta._check_q(q)
+        vf = np.asarray(v, dtype=float)
+        if vf.shape != (self.model.nv,) or not np.isfinite(vf).all():
+            raise InvalidInputError(
+                "v", v, f"expected a finite velocity of shape ({self.model.nv},)"
+            )
+        self.delta.check_closed(qf, tolerance)
+        vres = float(np.abs(self.delta.closure_jacobian(qf) @ vf).max())
+        if vres > tolerance:
+            raise ClosureViolationError(vres, tolerance, "velocity")
+        self.q, self.v = qf.copy(), vf.copy()
+
+    def set_payload(self, payload: Payload | None) -> None:
+        """Fix a payload to the platform (``None`` removes it); takes effect at the next step."""
+        base = self._platform_inertia
+        self.model.inertias[self._platform_joint] = (
+            base if payload is None or payload.mass == 0.0 else base + payload.pin_inertia()
+        )
+        self.payload = payload
+
+    def actuated_position(self) -> Array:
+        """Motor angles [rad]."""
+        return self.q[self._motor_q].copy()
+
+    def actuated_velocity(self) -> Array:
+        """Motor velocities [rad/s]."""
+        return self.v[self._motor_v].copy()
+
+    def measure(self) -> tuple[Array, Array]:
+        """(angles [rad], velocities [rad/s]) as the encoders report them."""
+        q, dq = self.q[self._motor_q], self.v[self._motor_v]
+        if self.encoder is None:
+            return q.copy(), dq.copy()
+        return self.encoder(q, dq)
+
+    def platform_position(self) -> Array:
+        """Platform centre X [m] from the tree's forward kinematics (its frame only)."""
+        m, d = self.model, self.data
+        pin.forwardKinematics(m, d, self.q)
+        return pin.updateFramePlacement(m, d, self.delta.platform_frame).translation.copy()
+
+    def closure_residual(self) -> float:
+        """Largest closure position residual [m]."""
+        return float(np.abs(self.delta.closure_residual(self.q)).max())
+
+    # --------------------------------------------------------------- dynamics
+
+    def _friction(self, v: Array) -> Array:
+        """Friction torques on every joint [N m, N] at the joint velocities v."""
+        fr = self.friction
+        assert fr is not None
+        out = -fr.passive_viscous * v if fr.passive_viscous > 0.0 else np.zeros(self.model.nv)
+        out[self._motor_v] = fr.torque(v[self._motor_v].tolist())
+        return out
+
+    def acceleration(self, q: Array, v: Array, tau: Array) -> Array:
+        """Joint accelerations (21,) [rad/s^2, m/s^2] of the constrained dynamics under
+        motor torques tau (3,) [N m], friction included."""
+        full = np.zeros(self.model.nv)
+        full[self._motor_v] = tau
+        if self.friction is not None:
+            full += self._friction(v)
+        return self.integ.acceleration(q, v, full).copy()
+
+    def step(self, tau: ArrayLike) -> None:
+        """Advance by dt with the motor torques tau [N m] held (zero-order hold)."""
+        t = check_torque(tau, self.time)
+        if self.torque_limit is not None:
+            t = np.clip(t, -self.torque_limit, self.torque_limit)
+        self.last_tau = t
+        full = self._tau
+        full[self._motor_v] = t
+        if self.friction is None:
+            self.q, self.v = self.integ.step(self.q, self.v, full)
+        else:
+            fric = self._friction
+            self.q, self.v = self.integ.step(self.q, self.v, None, lambda q, v: full + fric(v))
+        self._after_step()
+
+    def step_feedback(self, law: Callable[[Array, Array], ArrayLike]) -> None:
+        """Advance by dt under the motor torque law tau = law(q_act, dq_act) [N m],
+        evaluated at every stage of the scheme (no zero-order hold)."""
+        mv, mq = self._motor_v, self._motor_q
+
+        def torque(q: Array, v: Array) -> Array:
+            full = np.zeros(self.model.nv)
+            full[mv] = check_torque(law(q[mq], v[mv]), self.time)
+            if self.friction is not None:
+                full += self._friction(v)
+            return full
+
+        self.q, self.v = self.integ.step(self.q, self.v, None, torque)
+        self._after_step()
+
+    def _after_step(self) -> None:
+        self.steps += 1
+        self.time += self.dt
+        n = self.steps
+        if self.projection_every and n % self.projection_every == 0:
+            self.project()
+        if n % self.check_every == 0:
+            self._check_divergence()
+
+    def project(self) -> None:
+        """Put the state exactly on the closure manifold: the passive joints re-assembled
+        in closed form from the motor angles, the velocity from the motor velocities."""
+        if not (np.isfinite(self.q).all() and np.isfinite(self.v).all()):
+            self._diverged("state is not finite")
+        qa = self.q[self._motor_q]
+        try:
+            self.q = self.delta.assemble(qa)
+            self.v = self.delta.assemble_velocity(self.q, self.v[self._motor_v])
+        except Exception as exc:  # noqa: BLE001 - any failure here means the run left the model
+            self._diverged(f"projection failed: {exc}")
+
+    def _check_divergence(self) -> None:
+        if not (np.isfinite(self.q).all() and np.isfinite(self.v).all()):
+            self._diverged("state is not finite")
+        res = self.closure_residual()
+        if not res <= self.divergence_residual:
+            self._diverged(f"closure residual {res:.3e} m > {self.divergence_residual:.1e} m")
+
+    def _diverged(self, reason: str) -> None:
+        raise SimulationDivergedError(self.time, self.q, self.v, reason)
+
+    # ------------------------------------------------- analysis (not the hot path)
+
+    def energy(self) -> tuple[float, float]:
+        """(kinetic, gravity potential) energy [J] of the current state (armature included)."""
+        m, d = self.model, self.data
+        mass = pin.crba(m, d, self.q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        kinetic = 0.5 * float(self.v @ mass @ self.v)
+        potential = float(pin.computePotentialEnergy(m, d, self.q))
+        return kinetic, potential
+
+    def inverse_dynamics(
+        self, q_act: ArrayLike, dq_act: ArrayLike, ddq_act: ArrayLike
+    ) -> tuple[Array, Array]:
+        """Constrained inverse dynamics: the motor torques tau (3,) [N m] that produce the
+        motor accelerations ddq_act [rad/s^2], and the closure forces f (18,) [N] (world axes).
+
+        With G the closed-loop velocity map (v = G dq) and the tree's RNEA torques tau_t
+        at the closed accelerations, the passive joints carry no torque, so
+        Jc_p^T f = tau_t,p and tau = tau_t,a - Jc_a^T f.
+        """
+        dm, m, d = self.delta, self.model, self.data
+        q = dm.assemble(q_act)
+        v = dm.assemble_velocity(q, dq_act)
+        dd = vector("ddq_act", ddq_act, 3, "rad/s^2")
+        jc = dm.closure_jacobian(q)
+        drift = dm.closure_drift(q, v)
+        a = np.zeros(m.nv)
+        a[dm.motor_v] = dd
+        a[dm.passive_v] = -np.linalg.solve(jc[:, dm.passive_v], drift + jc[:, dm.motor_v] @ dd)
+        tau_tree = pin.rnea(m, d, q, v, a)
+        f = np.linalg.solve(jc[:, dm.passive_v].T, tau_tree[dm.passive_v])
+        tau = tau_tree[dm.motor_v] - jc[:, dm.motor_v].T @ f
+        return tau, f
+
+    def reduced_mass_matrix(self, q_act: ArrayLike) -> Array:
+        """G^T M G (3, 3) [kg m^2]: the joint-space mass matrix of the closed loop."""
+        q = self.delta.assemble(q_act)
+        g = self.delta.passive_velocity_map(q)
+        mass = pin.crba(self.model, self.data, q)
+        mass = np.triu(mass) + np.triu(mass, 1).T
+        return g.T @ mass @ g
+
+    def reduced_gravity(self, q_act: ArrayLike) -> Array:
+        """G^T g(q) (3,) [N m]: the motor torques that hold the closed loop still."""
+        q = self.delta.assemble(q_act)
+        g = self.delta.passive_velocity_map(q)
+        return g.T @ pin.computeGeneralizedGravity(self.model, self.data, q)
+
+    def forward_dynamics(self, q_act: ArrayLike, dq_act: ArrayLike, tau: ArrayLike) -> Array:
+        """Motor accelerations [rad/s^2] at a closed state under motor torques tau [N m]."""
+        q = self.delta.assemble(q_act)
+        v = self.delta.assemble_velocity(q, dq_act)
+        a = self.acceleration(q, v, check_torque(tau, self.time))
+        return a[self._motor_v].copy()
