@@ -1,4 +1,4 @@
-"""Tests of the reproduce job (delta_pin.paper.reproduce): the acceptance criteria of the
+"""Tests of the reproduce job (delta_pin.paper): the acceptance criteria of the
 paper's reproduction on the simplified plant, the files it writes, the command line.
 
 The acceptance thresholds (issue 4) are not to be weakened: PD's RMSE_J within a
@@ -17,14 +17,9 @@ import pytest
 
 from delta_pin.cli import main
 from delta_pin.errors import InvalidParameterError
-from delta_pin.paper.reproduce import (
-    PAPER_TABLES,
-    STUDY_CASES,
-    Reproduction,
-    StudyCase,
-    reproduce,
-    study,
-)
+from delta_pin.paper.data import PAPER_TABLES
+from delta_pin.paper.reproduce import Reproduction, reproduce
+from delta_pin.paper.study import STUDY_CASES, StudyCase, study
 
 PNG = b"\x89PNG\r\n\x1a\n"
 

@@ -15,13 +15,14 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InvalidParameterError, ModelFileError
+from ..errors import ModelFileError
 from ..files import atomic_write, write_text_atomic
 from ..robot import kinematics as kin
 from ..robot.model import MASS_MODELS, MassModel
 from ..robot.parameters import DeltaParameters
 from ..trajectory.cycle import CartesianTrajectory, default_cycle
 from ..typing import Array
+from ..validation import choice, positive_int
 from .full_plant import FullPlant
 from .paper_model import PaperModel
 
@@ -91,10 +92,8 @@ def compare_models(
     """Torques along ``trajectory`` (default cycle, sampled every ``dt`` [s]) and M, G at
     ``n_points`` seeded random workspace points, for the paper model and the full plant."""
     p = DeltaParameters.paper() if params is None else params
-    if mass_model not in MASS_MODELS:
-        raise InvalidParameterError("mass_model", mass_model, f"one of {MASS_MODELS}")
-    if not n_points >= 1:
-        raise InvalidParameterError("n_points", n_points, "must be >= 1")
+    choice("mass_model", mass_model, MASS_MODELS)
+    n_points = positive_int("n_points", n_points)
     paper = PaperModel(p)
     plant = FullPlant(params=p, mass_model=mass_model)
     if payload:

@@ -23,7 +23,6 @@ from numpy.typing import ArrayLike
 
 from ..errors import (
     ClosureViolationError,
-    InvalidInputError,
     InvalidParameterError,
     ModelFileError,
     OptionalDependencyError,
@@ -34,6 +33,8 @@ from ..robot.mjcf import DEFAULT_SOLIMP, DEFAULT_SOLREF, DEFAULT_TIMESTEP, mjcf_
 from ..robot.model import DeltaModel, model_files
 from ..robot.parameters import DeltaParameters
 from ..typing import Array
+from ..validation import numbers, positive
+from .base import check_torque
 
 if TYPE_CHECKING:
     from .payload import Payload
@@ -119,20 +120,13 @@ class MujocoPlant:
         mj = import_mujoco()
         self._mj = mj
         self.params = DeltaParameters.paper() if params is None else params
-        if not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0.0):
-            raise InvalidParameterError("dt", dt, "must be a finite time step > 0 [s]")
+        dt = positive("dt", dt, "s")
         key = str(integrator).lower()
         if key not in INTEGRATORS:
             raise InvalidParameterError("integrator", integrator, f"one of {sorted(INTEGRATORS)}")
-        ref = np.asarray(solref, dtype=float)
-        imp = np.asarray(solimp, dtype=float)
-        if ref.shape != (2,) or not np.isfinite(ref).all():
-            raise InvalidParameterError("solref", solref, "two finite numbers")
-        if (
-            imp.shape != (5,)
-            or not np.isfinite(imp).all()
-            or not (0.0 < imp[0] < 1.0 and 0.0 < imp[1] < 1.0 and imp[2] >= 0.0)
-        ):
+        ref = numbers("solref", solref, 2)
+        imp = numbers("solimp", solimp, 5)
+        if not (0.0 < imp[0] < 1.0 and 0.0 < imp[1] < 1.0 and imp[2] >= 0.0):
             raise InvalidParameterError(
                 "solimp", solimp, "five finite numbers with dmin, dmax in (0, 1), width >= 0"
             )
@@ -356,9 +350,7 @@ class MujocoPlant:
             SimulationDivergedError: the state is not finite, or MuJoCo reported a bad
                 acceleration or an unstable simulation (it would then silently reset).
         """
-        t = np.asarray(tau, dtype=float)
-        if t.shape != (3,) or not np.isfinite(t).all():
-            raise InvalidInputError("tau", tau, "expected three finite torques [N m]")
+        t = check_torque(tau, self.time)
         d = self.data
         d.qfrc_applied[self._motor_v] = t
         self._mj.mj_step(self.model, d)

@@ -1,38 +1,33 @@
 """The paper's simplified Delta dynamics (Escorcia-Hernandez et al. 2019, Eqs. 1-12).
 
-Assumptions of the paper (Section II, after Bennehar et al. and Pierrot et al.):
-no friction; each forearm's inertia neglected and its mass m_fa split in two, one
-half at the elbow (on the arm), one half on the platform, so the platform weighs
-m_t = m_p + 3 m_fa / 2 and translates only.
-
-With J the Jacobian dX/dt = J dq/dt (the paper's "J_inv"), the joint-space model is
+No friction; each forearm's inertia neglected and its mass m_fa split half at the elbow,
+half on the platform (m_t = m_p + 3 m_fa / 2), which only translates. With J the Jacobian
+dX/dt = J dq/dt (the paper's "J_inv"):
 
     M(q) ddq + C(q, dq) dq + G(q) = tau                                (Eq. 12)
     M = I_aa 1 + J^T M_p J                                             (Eqs. 5, 6, 11)
-    C = J^T M_p dJ/dt           (the paper's text drops the dJ/dt, a typo; Eq. 11 has it)
+    C = J^T M_p dJ/dt                    (Eq. 11; the printed Eq. 12 drops the dJ/dt)
     G = m_t g J^T z_hat - m_ra g cos(q)                                (Eqs. 3, 7)
 
-Sign of G: with z up (README, "Modelling choices") gravity is -g z_hat; the torque that holds the
-platform is -J^T (-m_t g z_hat). The paper writes T_Gp = -J^T M_p G with G = [0 0 g]^T
-and its own axis convention; the expression above is the same physics in ours
-(checked against the full plant's statics, tests/test_dynamics.py). The arm term
-T_AG = -m_ra g cos q (Eq. 7) already has our sign: arms swinging down (q > 0)
-lower their centres of mass.
-
-A payload [kg] carried at the platform centre adds to m_t (scenario 2).
+G is the holding torque in our axes (z up, README "Modelling choices"); the paper's
+T_Gp = -J^T M_p G is the same physics in its own convention. A payload [kg] carried at
+the platform centre adds to m_t (scenario 2).
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import InvalidInputError, InvalidParameterError
+from ..errors import InvalidInputError
 from ..robot import kinematics as kin
 from ..robot.parameters import DeltaParameters
 from ..typing import Array
+from ..validation import non_negative
 
 __all__ = ["PaperModel"]
 
@@ -55,11 +50,7 @@ class PaperModel:
     # ----------------------------------------------------------- helpers
 
     def _mass(self, payload: float) -> float:
-        if isinstance(payload, bool) or not isinstance(payload, (int, float, np.floating)):
-            raise InvalidParameterError("payload", payload, "a finite mass >= 0 [kg]")
-        if not np.isfinite(payload) or payload < 0.0:
-            raise InvalidParameterError("payload", payload, "must be a finite mass >= 0 [kg]")
-        return self.params.m_t + float(payload)
+        return self.params.m_t + non_negative("payload", payload, "kg")
 
     @staticmethod
     def _batch(value: ArrayLike, name: str) -> tuple[Array, bool]:
@@ -132,33 +123,29 @@ class PaperModel:
     ) -> Array:
         """ddq = M^-1 (tau - C dq - G) [rad/s^2] (Eq. 12 solved for ddq).
 
-        A single state takes a lean path (one FK, no batch machinery): this is the
-        simplified plant's hot loop.
+        A single state takes :meth:`forward_floats`.
         """
         (qb, dqb, taub), single = self._same_rows((q, "q"), (dq, "dq"), (tau, "tau"))
         m_t = self._mass(payload)
         if single:
-            return self._forward_one(qb[0], dqb[0], taub[0], m_t)
+            return np.array(self.forward_floats(qb[0], dqb[0], taub[0], m_t))
         mm = self.mass_matrix(qb, payload)
         cc = self.coriolis_matrix(qb, dqb, payload)
         gg = self.gravity(qb, payload)
         rhs = taub - np.einsum("nij,nj->ni", cc, dqb) - gg
         return np.linalg.solve(mm, rhs[:, :, None])[:, :, 0]
 
-    def _forward_one(self, q: Array, dq: Array, tau: Array, m_t: float) -> Array:
-        """Forward dynamics of one state (see :meth:`forward_floats`) as an array."""
-        return np.array(self.forward_floats(q, dq, tau, m_t))
-
-    def forward_floats(self, q, dq, tau, m_t: float) -> list[float]:  # noqa: ANN001
-        """ddq for one state on Python floats (:func:`kinematics.terms_one`): the
-        simplified plant's hot loop, where numpy's per-call cost exceeds the arithmetic.
-        ``q``, ``dq``, ``tau``: sequences of three finite floats; ``m_t``: platform mass [kg].
-
-        Straight-line code: M = I_aa 1 + m_t J^T J (symmetric: six entries) and
+    def forward_floats(
+        self, q: Sequence[float], dq: Sequence[float], tau: Sequence[float], m_t: float
+    ) -> list[float]:
+        """ddq [rad/s^2] of one state on Python floats (the simplified plant's hot loop):
+        q [rad], dq [rad/s], tau [N m], three finite values each (not checked); m_t [kg],
+        the platform mass, payload included. M = I_aa 1 + m_t J^T J and
         rhs = tau - m_t J^T (dJ dq + g z) + m_ra g cos q, solved by Cramer's rule.
         """
         p = self.params
-        jac, djdq, _ = kin.terms_one(q, dq, p)
+        # terms_one reads q[0], q[1], q[2] (its annotation says Array; floats are its use)
+        jac, djdq, _ = kin.terms_one(cast(Array, q), cast(Array, dq), p)
         (a0, b0, c0), (a1, b1, c1), (a2, b2, c2) = jac  # rows of J; columns a, b, c
         d0, d1, d2 = djdq
         g = p.g
@@ -174,23 +161,3 @@ class PaperModel:
         rb = tau[1] - m_t * (b0 * d0 + b1 * d1 + b2 * d2g) + mra_g * math.cos(q[1])
         rc = tau[2] - m_t * (c0 * d0 + c1 * d1 + c2 * d2g) + mra_g * math.cos(q[2])
         return kin._solve3([[maa, mab, mac], [mab, mbb, mbc], [mac, mbc, mcc]], [ra, rb, rc])
-
-    def kinetic_energy(self, q: ArrayLike, dq: ArrayLike, payload: float = 0.0) -> Array:
-        """0.5 dq^T M dq [J]."""
-        (qb, dqb), single = self._same_rows((q, "q"), (dq, "dq"))
-        mm = self.mass_matrix(qb, payload)
-        e = 0.5 * np.einsum("ni,nij,nj->n", dqb, mm, dqb)
-        return e[0] if single else e
-
-    def potential_energy(self, q: ArrayLike, payload: float = 0.0) -> Array:
-        """Gravity potential [J] (zero at z = 0 and horizontal arms): m_t g X_z - m_ra g sin q.
-
-        Its gradient is :meth:`gravity`.
-        """
-        (qb,), single = self._same_rows((q, "q"))
-        p = self.params
-        m_t = self._mass(payload)
-        x = kin.forward_kinematics(qb, p)
-        x = x[None] if x.ndim == 1 else x
-        e = m_t * p.g * x[:, 2] - p.m_ra * p.g * np.sin(qb).sum(axis=1)
-        return e[0] if single else e

@@ -1,0 +1,107 @@
+"""What the reproduce job and the study share: one run, a progress bar, the output folder,
+the versions recorded with the results."""
+
+from __future__ import annotations
+
+import platform as _platform
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from ..errors import InvalidParameterError
+from ..robot.parameters import DeltaParameters
+from ..sim.runner import (
+    RunResult,
+    Scenario,
+    default_plant_dt,
+    make_model,
+    make_plant,
+    run_closed_loop,
+)
+from ..trajectory.cycle import CartesianTrajectory, SampledReference
+
+__all__ = ["versions", "output_folder", "Progress", "run_case"]
+
+
+def versions() -> dict[str, str]:
+    """The versions of delta-pin, Python and the libraries the results depend on."""
+    import matplotlib
+    import numpy
+    import pinocchio
+
+    from .._version import __version__
+
+    return {
+        "delta_pin": __version__,
+        "python": _platform.python_version(),
+        "numpy": numpy.__version__,
+        "pinocchio": pinocchio.__version__,
+        "matplotlib": matplotlib.__version__,
+    }
+
+
+def output_folder(value: str | Path) -> Path:
+    """The output folder (created); :class:`InvalidParameterError` if it is a file."""
+    out = Path(value)
+    if out.exists() and not out.is_dir():
+        raise InvalidParameterError("out_dir", str(value), "a folder (this is a file)")
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+class Progress:
+    """A tqdm bar over all control periods of all runs (stderr), or nothing."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.bar: Any = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=total, unit="step", unit_scale=True, file=sys.stderr, dynamic_ncols=True
+            )
+        self._last = 0
+
+    def start(self, name: str) -> Callable[[int, int], None] | None:
+        """The progress callback of the run ``name`` (``None`` without a bar)."""
+        if self.bar is None:
+            return None
+        self.bar.set_description(name)
+        self._last = 0
+
+        def update(done: int, total: int) -> None:
+            self.bar.update(done - self._last)
+            self._last = done
+
+        return update
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run_case(
+    plant_kind: str,
+    ctrl: str,
+    scenario: Scenario,
+    trajectory: CartesianTrajectory,
+    ref: SampledReference,
+    control_dt: float,
+    mass_model: str,
+    params: DeltaParameters | None,
+    options: Mapping[str, Any] | None,
+    progress: Callable[[int, int], None] | None,
+    name: str,
+) -> RunResult:
+    """One closed-loop run: the plant of ``plant_kind`` at the plant step of ``control_dt``,
+    the controller ``ctrl`` with ``options`` (model-based ones get the paper's model)."""
+    import controllers as ctl
+
+    plant = make_plant(
+        plant_kind, dt=default_plant_dt(control_dt), mass_model=mass_model, params=params
+    )
+    controller = ctl.make_controller(ctrl, make_model(params), dt=control_dt, **dict(options or {}))
+    return run_closed_loop(
+        plant, controller, trajectory, scenario, control_dt, 1, progress, name=name, reference=ref
+    )
