@@ -5,17 +5,11 @@
     a(x): the B-spline basis functions of order K at the input x      (Eq. 15)
     Delta w = gamma sigma_tilde a / ||a||^2                           (Eq. 16)
 
-with e = q_d - q [rad], one network per joint, and x the normalised error.
-The paper leaves three things open; each is an argument of :class:`PDBSNN`,
-and its docstring argues the defaults:
-
-(a) the network input: x = clip(input_scale * e, lambda_0, lambda_{n-1});
-(b) the training signal sigma_tilde of Eq. 16: "error" or "feedback";
-(c) the order K of the basis functions, 1 to 4.
-
-:func:`bspline_basis` and :class:`BSNN` are the equations themselves
-(dense basis vectors, usable for plots and tests); :meth:`BSNN.learn` is the
-per-step fast path the controller uses.
+with e = q_d - q [rad], one network per joint and x the normalised error. What the paper
+leaves open (the input normalisation, the training signal sigma_tilde, the order K) is an
+argument of :class:`PDBSNN`; README.md, "Controllers", argues the defaults.
+:func:`bspline_basis` and :class:`BSNN` are the equations with dense basis vectors;
+:meth:`BSNN.learn` is the per-step fast path.
 """
 
 from __future__ import annotations
@@ -50,11 +44,11 @@ KNOTS_PAPER: Array = np.linspace(-1.5, 1.5, 11)
 KNOTS_PAPER.setflags(write=False)
 #: The learning rate gamma of Table III (Eq. 16).
 GAMMA_PAPER = 0.53
-#: Default order K of the basis functions: quadratic (see :class:`PDBSNN`).
+#: Default order K of the basis functions: quadratic.
 ORDER_DEFAULT = 3
-#: Default input normalisation [1/rad]: +-1.5 <-> +-15 mrad (see :class:`PDBSNN`).
+#: Default input normalisation [1/rad]: the knots' +-1.5 cover e = +-15 mrad.
 INPUT_SCALE_DEFAULT = 100.0
-#: Default k_e [N m/rad] of the "error" training rule (see PDBSNN, (b)).
+#: Default k_e [N m/rad] of the "error" training rule.
 ERROR_GAIN_DEFAULT = 3.0
 #: The two readings of the training signal sigma_tilde of Eq. 16.
 TRAINING_RULES = ("error", "feedback")
@@ -96,22 +90,16 @@ def _check_order(order: Any) -> int:
 
 
 def clamped_knot_vector(knots: ArrayLike, order: int) -> Array:
-    """The paper's control points with each end repeated ``order - 1`` more times.
-
-    On the plain control points lambda_0 < ... < lambda_{n-1}, the B-splines of
-    order K sum to one only on [lambda_{K-1}, lambda_{n-K}]; repeating each end
-    point K - 1 times (the "clamped" or "open uniform" knot vector of de Boor)
-    gives n + K - 2 basis functions that sum to one on the whole range
-    [lambda_0, lambda_{n-1}]. The 11 control points of Table III give 10 + K
-    functions: 10 boxes (K = 1), 11 hats centred on the control points (K = 2),
-    12 quadratics (K = 3), 13 cubics (K = 4).
+    """The control points with each end repeated ``order - 1`` more times (de Boor's clamped
+    knot vector): its n + K - 2 basis functions of order K sum to one on the whole range
+    [lambda_0, lambda_{n-1}] (Table III's 11 points give 10 + K of them).
 
     Args:
         knots: strictly increasing control points lambda_j (network units).
         order: K, 1 to 4.
 
     Returns:
-        The extended knot vector, length n + 2 (K - 1); this is the ``t`` of
+        The knot vector, length n + 2 (K - 1): the ``t`` of
         ``scipy.interpolate.BSpline(t, c, k=K - 1)``.
     """
     lam = _check_knots(knots)
@@ -120,34 +108,25 @@ def clamped_knot_vector(knots: ArrayLike, order: int) -> Array:
 
 
 def bspline_basis(x: ArrayLike, knots: ArrayLike, order: int) -> Array:
-    """All B-spline basis functions of order K at x, by the Cox-de Boor recursion (Eq. 15).
+    """All B-spline basis functions of order K (degree K - 1) at x, by the Cox-de Boor
+    recursion over :func:`clamped_knot_vector` (Eq. 15; terms with a zero denominator are 0):
 
-    a_1^j(x) = 1 on the j-th knot interval, 0 elsewhere; and for K > 1
-
+        a_1^j(x) = 1 on the j-th knot interval, 0 elsewhere;
         a_K^j(x) = (x - lambda_{j-K}) / (lambda_{j-1} - lambda_{j-K}) a_{K-1}^{j-1}(x)
-                 + (lambda_j - x) / (lambda_j - lambda_{j-K+1}) a_{K-1}^j(x),
+                 + (lambda_j - x) / (lambda_j - lambda_{j-K+1}) a_{K-1}^j(x).
 
-    over the clamped knot vector of :func:`clamped_knot_vector` (terms with a zero
-    denominator, from the repeated end knots, are zero). Order K means degree
-    K - 1: K = 1 piecewise constant, K = 2 linear "hats", K = 3 quadratic,
-    K = 4 cubic; at any x at most K functions are non-zero.
-
-    Conventions:
-        * the intervals are half-open, [lambda_j, lambda_{j+1}), except the last,
-          which is closed, so the functions are non-negative and sum to one at
-          every x in [lambda_0, lambda_{n-1}], the end points included;
-        * an input outside the control points is CLAMPED to the nearest end one
-          (the network saturates: its output stays that of the end point).
+    The intervals are half-open, [lambda_j, lambda_{j+1}), except the last, which is
+    closed: the functions are >= 0 and sum to one on [lambda_0, lambda_{n-1}]. An input
+    outside the control points is clamped to the nearest end one.
 
     Args:
-        x: the network input(s), in the units of the knots (for the controller,
-            input_scale * e): a scalar or a 1-D array (one value per joint).
+        x: the input(s) in the knots' units: a scalar or a 1-D array (one per joint).
         knots: the n strictly increasing control points lambda_j.
         order: K, 1 to 4.
 
     Returns:
-        Shape (len(x), n + K - 2) (or (n + K - 2,) for a scalar x): row i holds
-        the basis vector a of input i.
+        Shape (len(x), n + K - 2), row i the basis vector of input i ((n + K - 2,) for a
+        scalar x).
 
     Raises:
         ControllerConfigError: bad knots or order.
@@ -177,19 +156,12 @@ def bspline_basis(x: ArrayLike, knots: ArrayLike, order: int) -> Array:
 
 
 def _pieces(lam: Array, order: int) -> tuple[Array, Array, Array, NDArray[np.intp]]:
-    """The basis as polynomial pieces, for the fast path of :meth:`BSNN.learn`.
+    """The basis as polynomial pieces, for :meth:`BSNN.learn`.
 
-    Piece p = 1, ..., n - 1 is the knot interval [lambda_{p-1}, lambda_p]; piece
-    0 is x < lambda_0 and piece n is x >= lambda_{n-1}, where the clamped basis is
-    constant (that of the end point). So ``p = searchsorted(lambda, x, "right")``
-    finds the piece of x, clamping included, and on piece p, with the local
-    coordinate xi = (x - start[p]) * inv_h[p] (in [0, 1), or 0 on the end pieces),
-    the only non-zero functions are ``active[p, r]``, r = 0, ..., K - 1, with
-    values sum_d coef[p, d, r] xi^d.
-
-    The coefficients are obtained once by interpolating :func:`bspline_basis` at
-    K Chebyshev points of each interval: exact up to rounding, since the
-    functions are polynomials of degree K - 1 there (tests compare both).
+    Piece p = ``searchsorted(lambda, x, "right")``: 1, ..., n - 1 the knot intervals, 0 and
+    n the clamped ends (constant). On piece p, with xi = (x - start[p]) inv_h[p], the
+    non-zero functions are ``active[p, r]``, r < K, of value sum_d coef[p, d, r] xi^d,
+    interpolated from :func:`bspline_basis` at K Chebyshev points (exact: degree K - 1).
 
     Returns:
         start (n + 1,), inv_h (n + 1,), coef (n + 1, K, K), active (n + 1, K) int.
@@ -221,26 +193,20 @@ def _pieces(lam: Array, order: int) -> tuple[Array, Array, Array, NDArray[np.int
 
 
 class BSNN:
-    """One B-spline neural network per joint, evaluated together (Eqs. 14-16).
-
-    Network i maps its scalar input x_i (clamped to the control points) to
-    sigma_hat_i = a(x_i)^T w_i (Eq. 14), a being the :func:`bspline_basis`
-    vector and w_i the network's weights, all zero at construction and after
-    :meth:`reset`. The weights carry the unit of the output ([N m] in the
-    controller).
+    """One B-spline network per joint (Eqs. 14-16): network i maps its input x_i (clamped
+    to the control points) to sigma_hat_i = a(x_i)^T w_i; the weights w (in the output's
+    unit, [N m] in the controller) are zero at construction and after :meth:`reset`.
 
     Args:
-        knots: the control points lambda_j (network units), strictly increasing,
-            at least 2. Default Table III: -1.5, -1.2, ..., 1.5.
+        knots: the control points lambda_j (network units), strictly increasing, at
+            least 2. Default Table III: -1.5, -1.2, ..., 1.5.
         order: K, 1 to 4 (Eq. 15). Default :data:`ORDER_DEFAULT` = 3.
-        gamma: learning rate of Eq. 16, in (0, 2), where the normalised LMS rule
-            is stable (each update shrinks the instantaneous error by the factor
-            |1 - gamma| < 1). Default Table III: 0.53.
+        gamma: learning rate of Eq. 16, in (0, 2) (where the normalised LMS step shrinks
+            the error, by |1 - gamma|). Default Table III: 0.53.
         n_networks: number of independent networks (joints). Default 3.
 
     Attributes:
-        knots, order, gamma, n_networks: as given (validated).
-        n_basis: basis functions per network, len(knots) + order - 2.
+        knots, order, gamma, n_networks: as given; n_basis = len(knots) + order - 2.
 
     Raises:
         ControllerConfigError: an invalid argument (naming it).
@@ -269,7 +235,7 @@ class BSNN:
             raise ControllerConfigError("n_networks", n_networks, valid)
         self.n_networks: int = n_net
         self.n_basis: int = self.knots.size + self.order - 2
-        # Tables of the fast path, as Python floats (see learn()).
+        # Tables of the fast path, as Python floats.
         start, inv_h, coef, active = _pieces(self.knots, self.order)
         self._knots_list: list[float] = self.knots.tolist()
         self._start: list[float] = start.tolist()
@@ -319,14 +285,10 @@ class BSNN:
     def update(self, a: ArrayLike, target_error: ArrayLike) -> None:
         """The normalised LMS step of Eq. 16: w_i += gamma sigma_tilde_i a_i / ||a_i||^2.
 
-        ``target_error`` is sigma_tilde = target - output. (The paper's text
-        calls sigma the actual output and sigma_hat the desired one, the reverse
-        of Eq. 14; this sign is the one that descends the squared error.) After
-        the update the output at the same input is output + gamma sigma_tilde,
-        i.e. its distance to the target is (1 - gamma) times what it was: one
-        step removes exactly the fraction gamma of the instantaneous error. A
-        row with ||a_i|| = 0 is left unchanged (a basis vector of this network
-        never has it: its entries sum to one, so ||a||^2 >= 1 / K).
+        sigma_tilde = target - output (the sign that descends the squared error; the
+        paper's text swaps sigma and sigma_hat). The output at the same input then moves
+        by gamma sigma_tilde. A row with ||a_i|| = 0 is left unchanged (a basis vector
+        never has it: its entries sum to one).
 
         Args:
             a: basis vectors, shape (n_networks, n_basis), as from :meth:`basis`.
@@ -347,22 +309,15 @@ class BSNN:
     # --- the per-step fast path ------------------------------------------------------
 
     def learn(self, x: Array, target_error: Array) -> Array:
-        """Output, then one update at the same input; returns the output before it.
-
-        Same result as ``s = output(x); update(basis(x), target_error); return s``
-        (the a-priori output of Eq. 14, then Eq. 16), in a few microseconds:
-        only the K basis functions that are non-zero at x are evaluated (from
-        their precomputed polynomial pieces, see ``_pieces``) and only their
-        weights are touched. It is a loop over the networks in Python floats:
-        on 3-element arrays NumPy's fixed cost per operation (about 0.5 us, for
-        some 25 operations) is several times the arithmetic.
+        """``s = output(x); update(basis(x), target_error); return s`` (Eq. 14, then Eq. 16),
+        touching only the K active functions, on Python floats.
 
         Args:
             x: network inputs, shape (n_networks,) (clamped, not validated).
             target_error: sigma_tilde, shape (n_networks,).
 
         Returns:
-            sigma_hat, shape (n_networks,).
+            sigma_hat before the update, shape (n_networks,).
         """
         knots, start, inv_h = self._knots_list, self._start, self._inv_h
         coefs, actives, gamma = self._coef, self._active, self.gamma
@@ -402,101 +357,33 @@ class BSNN:
 class PDBSNN(Controller):
     """PD + B-spline neural network compensation, tau = Kp e + Kd de + sigma_hat (Eq. 13).
 
-    One network per joint (:class:`BSNN`); at every call of :meth:`step` the
-    torque uses the network's output with the current weights, then the weights
-    take exactly one NLMS step (Eq. 16) at the same input. Nothing else is
-    learnt or stored: :meth:`reset` zeroes the weights.
+    At every :meth:`step` the torque uses the networks' output with the current weights,
+    then the weights take one NLMS step (Eq. 16) at the same input; :meth:`reset` zeroes
+    them. The defaults of what the paper leaves open are argued in README.md
+    ("Controllers", (a) to (c)).
 
     Args:
         kp: proportional gain [N m/rad], scalar or 3 values. Default 1045 (Table III).
         kd: derivative gain [N m s/rad], scalar or 3 values. Default 63 (Table III).
         gamma: learning rate of Eq. 16, in (0, 2). Default 0.53 (Table III).
-        knots: the control points lambda_j, in network units. Default Table III's
-            11 points -1.5, -1.2, ..., 1.5 (``np.linspace(-1.5, 1.5, 11)``).
-        order: K, 1 to 4. Default 3 (quadratic), see (c).
-        training: what sigma_tilde is, "error" (default) or "feedback", see (b).
-        input_scale: the normalisation of the input [1/rad], > 0, scalar or 3
-            values. Default 100, see (a).
-        error_gain: k_e [N m/rad] of the "error" rule, >= 0, scalar or 3 values.
-            Default 3 (:data:`ERROR_GAIN_DEFAULT`), see (b). Only for training="error".
+        knots: the control points lambda_j, network units. Default Table III's 11 points
+            -1.5, -1.2, ..., 1.5.
+        order: K, 1 to 4 (Eq. 15). Default 3 (quadratic).
+        training: sigma_tilde of Eq. 16: "error" (default, k_e e) or "feedback"
+            (Kp e + Kd de, the PD torque: feedback-error learning).
+        input_scale: [1/rad], > 0, scalar or 3 values: the network input is
+            x = clip(input_scale e, knots[0], knots[-1]). Default 100.
+        error_gain: k_e [N m/rad] of the "error" rule, >= 0, scalar or 3 values. Default
+            :data:`ERROR_GAIN_DEFAULT` = 3; only with training="error".
 
-    (a) Input. The paper says the input is e_q and that the control points "are
-    defined according to the range of possible values of the error signal",
-    after "a 1-dimensional space to normalized inputs". The knots span -1.5..1.5
-    while e is of order 1e-3 rad, so the input is normalised:
-    x = clip(input_scale * e, lambda_0, lambda_{n-1}) (outside, the network
-    saturates at its end value). With input_scale = 100 1/rad the knots cover
-    e in +-15 mrad (+-0.86 deg), one knot spacing is 3 mrad (0.17 deg), and the
-    PD's static error on the paper's robot (1.4 N m / 1045 = 1.3 mrad, RMSE_J
-    0.06 deg in Table IV) lands at x = 0.13: every error the PD makes in the
-    paper's scenarios lies inside the knots, with a margin of 4 to 10 for
-    transients (start, payload changes). The scale must not be much smaller:
-    if all errors fall in one cell, the network is a plain integrator (see (b))
-    of gain gamma k_e / dt, and with k_e = Kp at 1 kHz (5.5e5 N m/(rad s)) the
-    loop M s^3 + Kd s^2 + Kp s + Ki is unstable above M = Kd dt / gamma = 0.12
-    kg m^2 (a loaded Delta reaches that). On a decoupled fake plant (M = 0.2 kg
-    m^2, 1.4 N m gravity, quintic moves) input_scale = 1 gave oscillations with
-    torques of 50 to 130 N m (0.01 diverged), while 10 to 1000 tracked
-    stably: errors spread over several cells, so an oscillation does not
-    integrate coherently. Over 30 to 1000 the RMSE stayed 11 to 80 times below
-    the PD's (M = 0.08 and 0.2 kg m^2) (larger scales were somewhat better, as the learnt slope of
-    sigma_hat(e) adds stiffness, at the price of saturating sooner).
-
-    (b) Training signal. Eq. 16 needs sigma_tilde = target - output, and the
-    paper never says what the target is. "error" (default): sigma_tilde =
-    k_e e, the network is trained to drive the tracking error to zero, with
-    k_e = error_gain mapping the error to a torque. Since the output at the same
-    input moves by exactly gamma sigma_tilde per update, the weights of the
-    active cells accumulate gamma k_e e at each step: a discrete integrator of e
-    with gain gamma k_e per step, i.e. an integral action of gain
-    Ki = gamma k_e / dt, localised by the basis functions (each error level has
-    its own integrator). Its equilibrium is e = 0 with sigma_hat(0) = the load
-    (gravity), which is what the paper reports (the network "cancels the effects
-    produced by gravity"); it cannot learn anything that is not an integral of
-    past error (its input is e, not the desired trajectory).
-
-    The default k_e = 3 N m/rad follows from that reading. The loop of a joint of
-    inertia M is then M s^3 + Kd s^2 + Kp s + Ki. With Table III's gains at 1 kHz,
-    k_e = Kp (the PD's proportional torque as the target) gives Ki = 5.5e5
-    N m/(rad s): a pair of poles at 94 rad/s (15 Hz) with a damping ratio of 0.03
-    to 0.05 for M = 0.05 to 0.08 kg m^2, unstable above M = Kd Kp / Ki = 0.12
-    kg m^2; on the Delta it rings at 16 Hz after the start and after every
-    payload change. Every k_e up to about 10 is well damped (k_e = 10: damping
-    ratio 0.91; 30: 0.52; 100: 0.27). Within that range the paper itself sets
-    the value, since it gives neither k_e nor its control period: k_e = 3
-    (Ki = 1.6e3, an integral time constant Kp / Ki of 0.66 s, no oscillating
-    pole) reproduces Table IV's scenario-1 improvements on the simplified plant
-    (RMSE_J 76 %, RMSE_C 70 %; the paper: 77.6 % and 71.8 %), where k_e = 10
-    gives 85 % / 81 % and k_e = 1 gives 62 % / 53 %. Pass error_gain=Kp for the
-    other reading.
-    "feedback" (Kawato's feedback-error learning): sigma_tilde = Kp e + Kd de,
-    the PD torque. With e as the input (Kawato's network sees the desired
-    trajectory), the same argument gives an integral of the PD torque:
-    integral gain gamma Kp / dt plus an extra stiffness gamma Kd / dt
-    (3.3e4 N m/rad at 1 kHz, 32 Kp), i.e. a much stiffer PID. Both remove the
-    static error; note that the rule is per step, so its speed in seconds scales
-    with 1 / dt (the paper's control period is not known).
-
-    (c) Order. Eq. 15 allows K = 1 to 4 and the text of Eq. 14 lets the basis
-    vector have P = 1 to 4 active entries (in a 1-D B-spline network K entries
-    are non-zero inside a knot interval), so the paper does not fix K. K = 1
-    (boxes) makes sigma_hat jump when x crosses a knot: on the fake plant it
-    chattered, with an RMSE 4 times the PD's. K = 2 (hats) is continuous but its
-    slope (an extra stiffness dsigma_hat/de) jumps at the knots; K = 3 is the
-    lowest order with a continuous slope. On the fake plant K = 3 gave the
-    lowest RMSE and the smoothest torque of K = 2, 3, 4 with the "error" rule
-    (all three were equal with "feedback"), and K = 4 costs one more active
-    function per joint. So K = 3 (quadratic, 3 of 12 functions active per
-    joint with the clamped knot vector of Table III's 11 points).
-
-    ``terms`` = {"feedback": Kp e + Kd de, "compensation": sigma_hat} (the
-    compensation is what the paper plots in Fig. 7).
+    ``terms`` = {"feedback": Kp e + Kd de, "compensation": sigma_hat} (the paper's Fig. 7
+    plots the compensation).
 
     Raises:
-        ControllerConfigError: an invalid argument (naming it); also error_gain
-            with training="feedback", where it has no meaning.
-        InvalidInputError: from :meth:`step`, a state with NaN or inf (before the
-            weights are touched, so one bad sample cannot poison the network).
+        ControllerConfigError: an invalid argument (naming it); error_gain with
+            training="feedback".
+        InvalidInputError: from :meth:`step`, a state with NaN or inf (raised before the
+            weights are touched).
     """
 
     name = "pd-bsnn"
@@ -569,12 +456,8 @@ class PDBSNN(Controller):
         dq_d: Array,
         ddq_d: Array,
     ) -> Array:
-        """tau = Kp e + Kd de + sigma_hat [N m] (Eq. 13), then one update (Eq. 16).
-
-        sigma_hat = a(x)^T w with the weights of the previous step (the a-priori
-        output), x the normalised error; then w takes one NLMS step at the same
-        x with sigma_tilde = error_gain e ("error") or Kp e + Kd de ("feedback").
-        """
+        """tau = Kp e + Kd de + sigma_hat [N m] (Eq. 13) with the a-priori output, then one
+        update (Eq. 16) at the same input."""
         e = q_d - q
         feedback = self.kp * e + self.kd * (dq_d - dq)
         if not math.isfinite(feedback.sum()):  # keep NaN and inf out of the weights

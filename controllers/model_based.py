@@ -1,11 +1,6 @@
-"""Model-based baselines: PD plus gravity compensation, and computed torque.
-
-Both need the joint-space dynamics of Eq. 12, M(q) ddq + C(q, dq) dq + G(q) = tau,
-from any :class:`~controllers.base.DynamicsModel` (e.g. ``delta_pin.PaperModel``).
-They are the classical answers to the PD's static error that the paper names in
-Section IV ("unless the gravity vector is known and it can be include[d] into
-the controller"), against which the model-free network of Eq. 13 can be judged.
-"""
+"""Model-based baselines: PD plus gravity compensation, and computed torque, on the
+joint-space dynamics of Eq. 12, M(q) ddq + C(q, dq) dq + G(q) = tau, of any
+:class:`~controllers.base.DynamicsModel` (e.g. ``delta_pin.PaperModel``)."""
 
 from __future__ import annotations
 
@@ -39,9 +34,6 @@ class _ModelBased(Controller):
 
 class PDGravity(_ModelBased):
     """tau = Kp e + Kd de + G(q): a PD with the model's gravity torque added.
-
-    With an exact G the static error at rest vanishes (G is what holds the robot
-    still); the tracking error during motion remains that of a PD.
 
     Args:
         model: any :class:`DynamicsModel`; only its ``gravity`` is used.
@@ -83,21 +75,14 @@ class PDGravity(_ModelBased):
 class ComputedTorque(_ModelBased):
     """tau = M(q) (ddq_d + Kp e + Kd de) + C(q, dq) dq + G(q) (inverse dynamics, Eq. 12).
 
-    With an exact model the closed loop is the linear, decoupled error dynamics
-    ddot e + Kd de + Kp e = 0, so the gains here are NOT the torque gains of the
-    PD: they are in [1/s^2] and [1/s] (the mass matrix turns them into torques).
+    With an exact model the error obeys ddot e + Kd de + Kp e = 0: the gains are in
+    [1/s^2] and [1/s], not the PD's torque gains (M turns them into torques).
 
     Args:
         model: any :class:`DynamicsModel`.
-        kp: [1/s^2], scalar or 3 values. Default omega^2 = 1600 with
-            omega = :data:`CT_BANDWIDTH_DEFAULT` = 40 rad/s.
-        kd: [1/s], scalar or 3 values. Default 2 omega = 80: critically damped
-            (a double pole at -40 rad/s, an error decaying as (1 + 40 t) e^{-40 t},
-            time constant 25 ms). 40 rad/s is about twice the bandwidth of the
-            slow pole of Table III's PD on the Delta (Kp / Kd = 16.6 rad/s), far
-            below the 1 kHz control rate (6283 rad/s) and the fast PD pole
-            (Kd / M ~ 10^3 rad/s), so the comparison with the PD is fair and
-            the discrete-time loop behaves like the continuous one.
+        kp: [1/s^2], scalar or 3 values. Default omega^2 = 1600, omega =
+            :data:`CT_BANDWIDTH_DEFAULT`.
+        kd: [1/s], scalar or 3 values. Default 2 omega = 80 (critically damped).
         payload: the mass the model assumes on the platform [kg], >= 0. Default 0.
 
     ``terms`` = {"feedback": M(q) (Kp e + Kd de), "model": M(q) ddq_d + C dq + G}.

@@ -23,9 +23,7 @@ class PD(Controller):
         kd: derivative gain [N m s/rad], scalar or 3 values (diagonal of Kd).
             Default Table III: 63.
 
-    It has no state; ``terms`` = {"feedback": tau}. With a constant load torque
-    G it settles at e = G / Kp (about 1.4 / 1045 = 1.3e-3 rad on the paper's
-    robot, Section IV), which is what the network of Eq. 13 is there to remove.
+    It has no state; ``terms`` = {"feedback": tau}.
     """
 
     name = "pd"

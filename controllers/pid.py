@@ -1,9 +1,5 @@
-"""A PID baseline with an anti-windup clamp (not in the paper's comparison).
-
-The paper (Section IV) remarks that a PD cannot remove the static error due to
-gravity "unless ... [one] add[s] an integral action at the PD controller"; this
-is that controller, to compare the network of Eq. 13 against the classical fix.
-"""
+"""A PID baseline with an anti-windup clamp: the integral action the paper (Section IV)
+names as the classical fix of the PD's static error."""
 
 from __future__ import annotations
 
@@ -17,16 +13,9 @@ from .pd import KD_PAPER, KP_PAPER
 
 __all__ = ["PID", "KI_DEFAULT", "INTEGRAL_LIMIT_DEFAULT"]
 
-#: Default integral gain [N m/(rad s)]: Kp^2 / (4 Kd) with Table III's Kp, Kd.
-#: With an inertia M small against Kd^2 / Kp (the Delta: M < 0.2 kg m^2 vs 3.8),
-#: the closed loop M s^3 + Kd s^2 + Kp s + Ki has one fast pole near -Kd/M and a
-#: pair near the roots of Kd s^2 + Kp s + Ki, which this Ki makes a double pole
-#: at -Kp / (2 Kd) = -8.3 rad/s: the static error decays without overshoot in
-#: about 0.5 s, and Routh's condition Kd Kp > M Ki holds with a wide margin.
+#: Default integral gain [N m/(rad s)]: Kp^2 / (4 Kd) = 4333 with Table III's gains.
 KI_DEFAULT = KP_PAPER**2 / (4.0 * KD_PAPER)
-#: Default bound on the integral torque |Ki int e dt| [N m]: about 7 times the
-#: 1.4 N m of gravity on the unloaded robot, enough for the 1 kg payload of the
-#: paper's scenario 2, small enough to limit windup after a long saturation.
+#: Default bound on the integral torque |Ki int e dt| [N m].
 INTEGRAL_LIMIT_DEFAULT = 10.0
 
 
@@ -37,18 +26,15 @@ class PID(Controller):
         kp: proportional gain [N m/rad], scalar or 3 values. Default 1045 (Table III).
         kd: derivative gain [N m s/rad], scalar or 3 values. Default 63 (Table III).
         ki: integral gain [N m/(rad s)], scalar or 3 values. Default
-            :data:`KI_DEFAULT` = Kp^2/(4 Kd) = 4333 (a critically damped pair of
-            slow poles at -8.3 rad/s, see the constant). ``0`` gives a PD.
+            :data:`KI_DEFAULT` = Kp^2 / (4 Kd). ``0`` gives a PD.
         dt: control period [s] (the time between two calls of :meth:`step`),
             > 0. Default 1e-3 (1 kHz).
         integral_limit: anti-windup clamp: the integral torque I [N m] is kept in
             [-limit, limit] per joint (scalar or 3 values, > 0). ``None`` disables
             the clamp. Default :data:`INTEGRAL_LIMIT_DEFAULT` = 10 N m.
 
-    The integral is a backward-Euler (right rectangle) sum: each call adds
-    Ki e(t) dt, then clamps, then uses it, so the current error already counts.
-    Clamping the integrator state itself (not only its output) is what stops the
-    windup. ``terms`` = {"feedback": Kp e + Kd de, "integral": I}.
+    Each call adds Ki e dt (the current error counts), clamps the integral itself (no
+    windup) and uses it. ``terms`` = {"feedback": Kp e + Kd de, "integral": I}.
     """
 
     name = "pid"
