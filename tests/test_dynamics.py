@@ -346,9 +346,9 @@ def test_torque_limit_and_encoder() -> None:
 
 
 @pytest.mark.parametrize("integrator", ["rk4", "midpoint", "semi-implicit"])
-def test_lean_step_equals_the_generic_scheme(integrator: str) -> None:
-    """The plant's hot path (constant torque, direct calls) and the generic scheme (a
-    torque law evaluated at every stage) are the same mathematics for a held torque."""
+def test_held_torque_equals_a_constant_torque_law(integrator: str) -> None:
+    """The plant's hot path (a held torque, direct dynamics calls) and a torque law
+    evaluated at every stage are the same mathematics for a constant torque."""
     q0 = kin.inverse_kinematics([0.05, -0.02, -0.66])
     tau = PM.gravity(q0) + np.array([0.3, -0.2, 0.1])
     lean = FullPlant(integrator=integrator)  # type: ignore[arg-type]
@@ -365,6 +365,12 @@ def test_lean_step_equals_the_generic_scheme(integrator: str) -> None:
 _BAD_CONSTRUCTIONS = {
     "friction.viscous": lambda: Friction(viscous="a"),
     "friction.passive_viscous": lambda: Friction(passive_viscous="x"),
+    "friction.coulomb": lambda: Friction(coulomb=(0.1, -0.1, 0.0)),
+    "friction.smoothing": lambda: Friction(smoothing=0.0),
+    "payload.com": lambda: Payload(1.0, com=(0.0, 0.0)),  # type: ignore[arg-type]
+    "payload.inertia": lambda: Payload(1.0, inertia=((1, 0, 0), (0, -1, 0), (0, 0, 1))),
+    "integrator": lambda: SimplifiedPlant(integrator="euler"),  # type: ignore[arg-type]
+    "projection_every": lambda: FullPlant(projection_every=-1),
     "encoder.noise": lambda: Encoder(noise="x"),
     "torque_limit": lambda: FullPlant(torque_limit="x"),
     "proximal": lambda: FullPlant(proximal=(1, 2)),

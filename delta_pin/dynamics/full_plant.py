@@ -8,7 +8,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..errors import ClosureViolationError, InvalidInputError, SimulationDivergedError
+from ..errors import ClosureViolationError, SimulationDivergedError
 from ..robot.model import DeltaModel, MassModel
 from ..robot.parameters import DeltaParameters
 from ..typing import Array
@@ -122,11 +122,7 @@ class FullPlant:
         """Set the full state (21,) [m, rad], (21,) [m/s, rad/s]; :class:`ClosureViolationError`
         if its closure residual exceeds ``tolerance`` [m, m/s]."""
         qf = self.delta._check_q(q)
-        vf = np.asarray(v, dtype=float)
-        if vf.shape != (self.model.nv,) or not np.isfinite(vf).all():
-            raise InvalidInputError(
-                "v", v, f"expected a finite velocity of shape ({self.model.nv},)"
-            )
+        vf = vector("v", v, self.model.nv, "m/s, rad/s")
         self.delta.check_closed(qf, tolerance)
         vres = float(np.abs(self.delta.closure_jacobian(qf) @ vf).max())
         if vres > tolerance:
