@@ -186,7 +186,7 @@ def test_closure_drift_over_60_s_with_payload_changes() -> None:
     )
 
 
-def test_convergence_order_of_both_integrators() -> None:
+def test_convergence_order_of_the_full_plant() -> None:
     q0 = kin.inverse_kinematics([0.05, 0.0, -0.65])
 
     def run(dt: float, integrator: str) -> np.ndarray:
