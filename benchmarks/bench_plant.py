@@ -3,10 +3,13 @@
 - FullPlant.step (dynamics + integration) over a bare ``pin.constraintDynamics`` call on
   the same model and state, for each integrator (midpoint makes two calls a step and
   RK4 four, so the ratio is also given per call);
-- SimplifiedPlant.step over bare ``PaperModel.forward_floats`` calls (its dynamics on Python
-  floats), as many as the scheme makes, interleaved in the same way;
+- SimplifiedPlant.step over its bare ``PaperModel.forward_floats`` calls (its dynamics on
+  Python floats), as many as the scheme makes;
 - PaperModel.forward_dynamics per call;
 - wall time of a 10 s run at 1 kHz (PD-held, RK4) on each plant.
+
+Step and bare calls are timed in short chunks, interleaved, and the best chunk of each
+counts: on a shared machine most long chunks are interrupted, short ones often are not.
 
 Run: python benchmarks/bench_plant.py
 """
@@ -15,6 +18,7 @@ from __future__ import annotations
 
 import time
 import timeit
+from collections.abc import Callable
 
 import numpy as np
 import pinocchio as pin
@@ -23,9 +27,27 @@ from delta_pin import kinematics as kin
 from delta_pin.dynamics import FullPlant, SimplifiedPlant
 from delta_pin.dynamics.paper_model import PaperModel
 
+EVALUATIONS = {"semi-implicit": 1, "midpoint": 2, "rk4": 4}
 
-def best(fn, number: int, repeat: int = 7) -> float:
+
+def best(fn: Callable[[], object], number: int, repeat: int = 7) -> float:
     return min(timeit.repeat(fn, number=number, repeat=repeat)) / number
+
+
+def paired(
+    a: Callable[[], object], b: Callable[[], object], chunk: int, rounds: int = 300
+) -> tuple[float, float]:
+    """Best time per call [s] of a and of b, over ``rounds`` interleaved chunks of ``chunk``."""
+    clock = time.perf_counter
+    out = [float("inf"), float("inf")]
+    for k in range(rounds):
+        for i in (k % 2, 1 - k % 2):
+            fn = (a, b)[i]
+            t0 = clock()
+            for _ in range(chunk):
+                fn()
+            out[i] = min(out[i], (clock() - t0) / chunk)
+    return out[0], out[1]
 
 
 def measure(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> None:
@@ -37,14 +59,12 @@ def measure(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> None:
     tau_full = np.zeros(m.nv)
     tau_full[plant.delta.motor_v] = tau
     cms, cds, prox = plant.constraint_models, plant.constraint_datas, plant.proximal
-    t_bare, t_step = float("inf"), float("inf")
-    for _ in range(7):  # interleaved, so both see the same machine noise
-        t_bare = min(
-            t_bare,
-            best(lambda: pin.constraintDynamics(m, d, q, v, tau_full, cms, cds, prox), 2000, 1),
-        )  # noqa: B023, E501
-        t_step = min(t_step, best(lambda: plant.step(tau), 2000, 1))  # noqa: B023
-    n = plant.integ.evaluations_per_step
+    t_bare, t_step = paired(
+        lambda: pin.constraintDynamics(m, d, q, v, tau_full, cms, cds, prox),
+        lambda: plant.step(tau),
+        5,
+    )
+    n = EVALUATIONS[integrator]
     print(
         f"  {integrator:14s} bare {t_bare * 1e6:6.1f} us  step {t_step * 1e6:6.1f} us  "
         f"ratio {t_step / t_bare:5.2f}  per dynamics call {t_step / (n * t_bare):5.2f}"
@@ -54,7 +74,7 @@ def measure(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> None:
 def measure_simplified(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> None:
     plant = SimplifiedPlant(integrator=integrator)  # type: ignore[arg-type]
     plant.reset(q_act)
-    n = {"semi-implicit": 1, "midpoint": 2, "rk4": 4}[integrator]
+    n = EVALUATIONS[integrator]
     forward, m_t = plant.model.forward_floats, plant._m_t
     q, dq, t = plant.q.tolist(), plant.dq.tolist(), tau.tolist()
 
@@ -62,10 +82,7 @@ def measure_simplified(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> N
         for _ in range(n):
             forward(q, dq, t, m_t)
 
-    t_bare, t_step = float("inf"), float("inf")
-    for _ in range(30):  # interleaved, so both see the same machine noise
-        t_bare = min(t_bare, best(bare, 200, 1))
-        t_step = min(t_step, best(lambda: plant.step(tau), 200, 1))
+    t_bare, t_step = paired(bare, lambda: plant.step(tau), 10)
     print(
         f"  {integrator:14s} {n} bare calls {t_bare * 1e6:6.1f} us  step {t_step * 1e6:6.1f} us  "
         f"ratio {t_step / t_bare:5.3f}"
@@ -76,10 +93,10 @@ def main() -> None:
     q_act = kin.inverse_kinematics([0.05, 0.02, -0.65])
     tau = PaperModel().gravity(q_act)
     print("FullPlant step cost against a bare pin.constraintDynamics call (same model, state):")
-    for integrator in ("semi-implicit", "midpoint", "rk4"):
+    for integrator in EVALUATIONS:
         measure(integrator, q_act, tau)
     print("SimplifiedPlant step cost against its bare PaperModel.forward_floats calls:")
-    for integrator in ("semi-implicit", "midpoint", "rk4"):
+    for integrator in EVALUATIONS:
         measure_simplified(integrator, q_act, tau)
     pm = PaperModel()
     dq = np.array([0.3, -0.2, 0.1])

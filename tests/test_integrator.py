@@ -184,6 +184,31 @@ def test_a_pinned_pendulum_holds_still_under_redundant_constraints(pendulum: pin
     assert np.abs(q - q0).max() < 1e-6
 
 
+@pytest.mark.parametrize("constrained", [False, True])
+def test_dynamics_calls_return_new_arrays(pendulum: pin.Model, constrained: bool) -> None:
+    """The schemes keep each stage's acceleration: pinocchio must not hand back a view of
+    its data that the next call overwrites."""
+    model = pendulum
+    data = model.createData()
+    pin.forwardKinematics(model, data, np.zeros(2))
+    tip = pin.SE3(np.eye(3), np.array([0.0, 0.0, 0.2]))
+    world = data.oMi[model.njoints - 1] * tip
+    cm = pin.RigidConstraintModel(
+        pin.ContactType.CONTACT_3D,
+        model,
+        model.njoints - 1,
+        tip,
+        0,
+        world,
+        pin.ReferenceFrame.LOCAL,
+    )
+    integ = ConstrainedIntegrator(model, [cm] if constrained else [], dt=1e-3)
+    first = integ.acceleration(np.array([0.1, 0.2]), np.zeros(2), np.zeros(2))
+    kept = first.copy()
+    integ.acceleration(np.array([-0.5, 0.9]), np.ones(2), np.array([3.0, -2.0]))
+    np.testing.assert_array_equal(first, kept)
+
+
 def test_invalid_settings_raise(pendulum: pin.Model) -> None:
     with pytest.raises(InvalidParameterError) as info:
         ConstrainedIntegrator(pendulum, dt=0.0)

@@ -179,7 +179,7 @@ class FullPlant:
         full[self._motor_v] = tau
         if self.friction is not None:
             full += self._friction(v)
-        return self.integ.acceleration(q, v, full).copy()
+        return self.integ.acceleration(q, v, full)
 
     def step(self, tau: ArrayLike) -> None:
         """Advance by dt with the motor torques tau [N m] held (zero-order hold)."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidParameterError
@@ -75,6 +76,8 @@ class ConstrainedIntegrator:
             )
         euclidean = model.nq == model.nv and all(j.nq == 1 and j.nv == 1 for j in model.joints[1:])
         self._space: Space[Array, Array] = ARRAYS if euclidean else Space(ARRAYS.axpy, self._move)
+        self._tau = np.zeros(model.nv)
+        self._held = self._held_acceleration()
 
     @property
     def evaluations_per_step(self) -> int:
@@ -82,7 +85,8 @@ class ConstrainedIntegrator:
         return EVALUATIONS[self.integrator]
 
     def acceleration(self, q: Array, v: Array, tau: Array) -> Array:
-        """Joint accelerations under joint torques tau; a view into Pinocchio's data."""
+        """Joint accelerations under joint torques tau (a new array: pinocchio 4 returns
+        copies, which the schemes keep; tests/test_integrator.py checks it)."""
         if self.constrained:
             return pin.constraintDynamics(
                 self.model,
@@ -108,7 +112,8 @@ class ConstrainedIntegrator:
         if torque is not None:
             acc = self._law(torque)
         elif tau is not None:
-            acc = self._held(tau)
+            self._tau = tau
+            acc = self._held
         else:
             raise InvalidParameterError("tau", tau, "joint torques, or a torque law")
         return self._scheme(q, v, self.dt, acc, self._space)
@@ -116,17 +121,16 @@ class ConstrainedIntegrator:
     def _law(self, torque: Callable[[Array, Array], Array]) -> Callable[[Array, Array], Array]:
         """The acceleration under the torque law torque(q, v)."""
         accel = self.acceleration
-        return lambda q, v: accel(q, v, torque(q, v)).copy()
+        return lambda q, v: accel(q, v, torque(q, v))
 
-    def _held(self, tau: Array) -> Callable[[Array, Array], Array]:
-        """The acceleration under the held torques tau, by direct calls (the hot path)."""
+    def _held_acceleration(self) -> Callable[[Array, Array], Array]:
+        """The acceleration under the held torques ``self._tau``, by direct calls (the hot
+        path; ``pin`` is looked up at each call, so a benchmark may instrument it)."""
         m, d = self.model, self.data
         if not self.constrained:
-            aba = pin.aba
-            return lambda q, v: aba(m, d, q, v, tau).copy()
-        cd = pin.constraintDynamics
+            return lambda q, v: pin.aba(m, d, q, v, self._tau)
         cms, cds, prox = self.constraint_models, self.constraint_datas, self.proximal
-        return lambda q, v: cd(m, d, q, v, tau, cms, cds, prox).copy()
+        return lambda q, v: pin.constraintDynamics(m, d, q, v, self._tau, cms, cds, prox)
 
     def _move(self, q: Array, h: float, v: Array) -> Array:
         return pin.integrate(self.model, q, h * v)

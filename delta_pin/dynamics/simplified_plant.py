@@ -108,8 +108,11 @@ class SimplifiedPlant:
             return lambda q, dq: forward(q, dq, held, m_t)
         friction = self.friction.torque
 
+        t0, t1, t2 = held
+
         def acc(q: list[float], dq: list[float]) -> list[float]:
-            return forward(q, dq, [a + b for a, b in zip(held, friction(dq), strict=True)], m_t)
+            f0, f1, f2 = friction(dq)
+            return forward(q, dq, [t0 + f0, t1 + f1, t2 + f2], m_t)
 
         return acc
 
