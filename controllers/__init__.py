@@ -29,9 +29,8 @@ from .bsnn import (
     ORDER_DEFAULT,
     PDBSNN,
     TRAINING_RULES,
-    bspline_basis,
-    clamped_knot_vector,
 )
+from .bspline import bspline_basis, clamped_knot_vector
 from .model_based import CT_BANDWIDTH_DEFAULT, ComputedTorque, PDGravity
 from .pd import KD_PAPER, KP_PAPER, PD
 from .pid import INTEGRAL_LIMIT_DEFAULT, KI_DEFAULT, PID
