@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from . import trajectory
 from ._version import __version__
+from .dynamics import Encoder, Friction, FullPlant, Payload, Plant, SimplifiedPlant
 from .dynamics.comparison import ModelComparison, compare_models
 from .dynamics.integrator import ConstrainedIntegrator
 from .dynamics.paper_model import PaperModel
-from .dynamics.plant import Encoder, Friction, FullPlant, Payload, Plant, SimplifiedPlant
 from .errors import (
     AssemblyError,
     ClosureViolationError,
@@ -25,7 +25,7 @@ from .errors import (
     ViewerError,
     WorkspaceViolationError,
 )
-from .paper.reproduce import reproduce, study
+from .paper import reproduce, study
 from .robot import kinematics
 from .robot.files import model_dir, model_files
 from .robot.load import load

@@ -303,7 +303,7 @@ def _rate_to_dt(rate: float) -> float:
 
 
 def _run_reproduce(args: argparse.Namespace) -> int:
-    from .paper.reproduce import reproduce, study
+    from .paper import reproduce, study
     from .trajectory import load_cycle
 
     plants = ["simplified"] if args.quick else args.plants

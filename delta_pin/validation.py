@@ -4,8 +4,8 @@ names the input and what is valid. Inside the package, values that passed are tr
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Iterable, Mapping, Sequence
+from numbers import Real
 from typing import Any
 
 import numpy as np
@@ -27,6 +27,7 @@ __all__ = [
     "samples",
     "series",
     "rows",
+    "numbers",
     "choice",
     "choices",
     "known_keys",
@@ -39,7 +40,7 @@ def real(name: str, value: Any, unit: str = "") -> float:
     u = f" [{unit}]" if unit else ""
     if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "iuf":
         value = value[()]
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (numbers.Real, np.number)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (Real, np.number)):
         kind = "a complex" if isinstance(value, (complex, np.complexfloating)) else "not a"
         raise InvalidParameterError(name, value, f"a finite real number{u} ({kind} number)")
     if isinstance(value, np.complexfloating):
@@ -238,6 +239,36 @@ def rows(name: str, value: Any, size: int = 3, unit: str = "") -> tuple[Array, b
         where = "" if single else f" at batch index {k}"
         raise InvalidInputError(name, batch[k], f"must be finite (NaN or inf{where})")
     return batch, single
+
+
+def numbers(
+    name: str,
+    value: Any,
+    size: int,
+    unit: str = "",
+    *,
+    minimum: float | None = None,
+    broadcast: bool = False,
+) -> Array:
+    """A parameter of ``size`` finite numbers, each >= ``minimum`` (when given), as a float64
+    array of shape (size,); with ``broadcast``, one number stands for all ``size``.
+    :class:`InvalidParameterError` otherwise (:func:`vector` is its input twin)."""
+    u = f" [{unit}]" if unit else ""
+    bound = "" if minimum is None else f" >= {minimum:g}"
+    valid = f"{'one number or ' if broadcast else ''}{size} finite numbers{bound}{u}"
+    if isinstance(value, (str, bytes)):
+        raise InvalidParameterError(name, value, valid)
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise InvalidParameterError(name, _shown(value), valid) from exc
+    if broadcast and arr.shape == ():
+        arr = np.full(size, float(arr))
+    if arr.shape != (size,) or not np.isfinite(arr).all():
+        raise InvalidParameterError(name, value, valid)
+    if minimum is not None and not (arr >= minimum).all():
+        raise InvalidParameterError(name, value, valid)
+    return arr
 
 
 def choice(name: str, value: Any, valid: Iterable[Any]) -> Any:

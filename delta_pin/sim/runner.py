@@ -23,7 +23,6 @@ import numpy as np
 from ..dynamics.paper_model import PaperModel
 from ..dynamics.plant import FullPlant, Plant, SimplifiedPlant
 from ..dynamics.registry import (
-    PAPER_PLANTS,
     default_plant_dt,
     make_plant,
     plant_config,
@@ -36,13 +35,11 @@ from ..errors import (
     SimulationDivergedError,
     SingularityError,
 )
-from ..files import atomic_write as atomic_write
 from ..robot.parameters import DeltaParameters
 from ..trajectory.cycle import CartesianTrajectory, SampledReference, default_cycle
 from ..trajectory.io import load_cycle
 from ..typing import Array
 from ..validation import positive, positive_int, positive_or_none
-from .jsonfile import write_json as write_json
 from .recorder import Recorder
 from .results import DEFAULT_CONFIG_EVERY, RunResult, run_name
 from .scenarios import Scenario, get_scenario
@@ -55,10 +52,6 @@ __all__ = [
     "run_closed_loop",
     "simulate",
 ]
-
-#: paper/ imports ``PLANT_KINDS``, ``atomic_write`` and ``write_json`` from here; their homes
-#: are ``dynamics.registry.PAPER_PLANTS``, ``files`` and ``sim.jsonfile`` (to repoint, then drop).
-PLANT_KINDS = PAPER_PLANTS
 
 Progress = Callable[[int, int], None]
 
