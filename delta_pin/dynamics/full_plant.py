@@ -164,6 +164,12 @@ class FullPlant:
 
     # --------------------------------------------------------------- dynamics
 
+    def constraint_forces(self) -> Array:
+        """Forces of the six ball joints at the last dynamics call, (6, 3) [N], each in its
+        rod-tip frame (Pinocchio's LOCAL), as ``data.lambda_c``; tests/test_inverse_dynamics.py
+        checks them against :meth:`DeltaModel.inverse_dynamics`'s ``closure_forces``."""
+        return np.array(self.data.lambda_c).reshape(-1, 3).copy()
+
     def _friction(self, v: Array) -> Array:
         """Friction torques on every joint [N m, N] at the joint velocities v."""
         fr = self.friction
