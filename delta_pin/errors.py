@@ -7,6 +7,7 @@ Errors raised by Pinocchio, MuJoCo or the viewer are wrapped in one of these
 
 from __future__ import annotations
 
+import reprlib
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +29,7 @@ __all__ = [
     "ViewerError",
     "RunFileError",
     "OptionalDependencyError",
+    "SizeLimitError",
 ]
 
 
@@ -48,7 +50,7 @@ class InvalidParameterError(DeltaError, ValueError):
         self.name = name
         self.value = value
         self.valid = valid
-        super().__init__(f"invalid {name}={value!r}: {valid}")
+        super().__init__(f"invalid {name}={shown(value)}: {valid}")
 
 
 class InvalidInputError(DeltaError, ValueError):
@@ -64,8 +66,38 @@ class InvalidInputError(DeltaError, ValueError):
         self.name = name
         self.value = value
         self.valid = valid
-        shown = np.array2string(np.asarray(value), threshold=12) if _is_arraylike(value) else value
-        super().__init__(f"invalid {name}={shown}: {valid}")
+        super().__init__(f"invalid {name}={shown(value)}: {valid}")
+
+
+class SizeLimitError(InvalidParameterError):
+    """An input that would make the package allocate more memory than its limit
+    (:func:`delta_pin.validation.max_bytes`): checked before anything is allocated.
+
+    Attributes:
+        name, value, valid: as for :class:`InvalidParameterError`.
+        count: how many samples (or items) the input asks for.
+        nbytes: the memory that would take [bytes] (an estimate).
+        limit: the limit [bytes].
+    """
+
+    def __init__(
+        self, name: str, value: Any, count: float, nbytes: float, limit: int, detail: str = ""
+    ) -> None:
+        self.count = count
+        self.nbytes = float(nbytes)
+        self.limit = limit
+        context = f"{detail}, it " if detail else ""
+        need = (
+            f"needs {count:.3g} samples, about {_bytes(nbytes)} of memory"
+            if np.isfinite(nbytes)
+            else "needs more samples than can be counted"
+        )
+        super().__init__(
+            name,
+            value,
+            f"{context}{need}, beyond the limit of {_bytes(limit)} (raise it with the "
+            "environment variable DELTA_PIN_MAX_BYTES, or the max_bytes keyword)",
+        )
 
 
 class UnreachablePoseError(DeltaError, ValueError):
@@ -218,7 +250,7 @@ class ControllerConfigError(DeltaError, ValueError):
         self.name = name
         self.value = value
         self.valid = valid
-        super().__init__(f"invalid controller parameter {name}={value!r}: {valid}")
+        super().__init__(f"invalid controller parameter {name}={shown(value)}: {valid}")
 
 
 class ViewerError(DeltaError, RuntimeError):
@@ -258,5 +290,26 @@ class OptionalDependencyError(DeltaError, ImportError):
         super().__init__(f"{feature} needs the package '{package}': {self.hint}")
 
 
-def _is_arraylike(value: Any) -> bool:
-    return isinstance(value, (list, tuple, np.ndarray))
+_REPR = reprlib.Repr()
+_REPR.maxlevel = 3
+_REPR.maxlist = _REPR.maxtuple = _REPR.maxdict = _REPR.maxset = 6
+_REPR.maxstring = _REPR.maxother = 60
+
+
+def shown(value: Any) -> str:
+    """``value`` as an error message prints it: short, whatever it is (a ragged or deeply
+    nested list, a huge array, an object whose ``repr`` fails)."""
+    try:
+        if isinstance(value, np.ndarray) and value.dtype != object:
+            return " ".join(np.array2string(value, threshold=12).split())
+        return " ".join(_REPR.repr(value).split())
+    except Exception:  # a user's object with a broken __repr__: still say what it is
+        return f"<{type(value).__name__}>"
+
+
+def _bytes(n: float) -> str:
+    """A size in bytes for people: ``1.5 GB``."""
+    for unit, scale in (("PB", 1e15), ("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+        if n >= scale:
+            return f"{n / scale:.3g} {unit}"
+    return f"{n:.0f} bytes"

@@ -4,13 +4,20 @@ names the input and what is valid. Inside the package, values that passed are tr
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from .errors import InvalidInputError, InvalidParameterError
+from .errors import (
+    InvalidInputError,
+    InvalidParameterError,
+    ModelFileError,
+    SizeLimitError,
+)
 from .typing import Array
 
 __all__ = [
@@ -28,7 +35,19 @@ __all__ = [
     "choice",
     "choices",
     "known_keys",
+    "MAX_BYTES",
+    "MAX_BYTES_VARIABLE",
+    "max_bytes",
+    "allocation",
+    "output_folder",
+    "output_file",
 ]
+
+#: Default limit of the memory one computation sized by its inputs may take [bytes]
+#: (a run, a sampled reference, a workspace check): 2 GiB.
+MAX_BYTES = 2 * 1024**3
+#: The environment variable that overrides :data:`MAX_BYTES` (a number of bytes).
+MAX_BYTES_VARIABLE = "DELTA_PIN_MAX_BYTES"
 
 
 def real(name: str, value: Any, unit: str = "") -> float:
@@ -38,7 +57,10 @@ def real(name: str, value: Any, unit: str = "") -> float:
         raise InvalidParameterError(name, value, f"a finite number{u}")
     if isinstance(value, np.complexfloating):
         raise InvalidParameterError(name, value, f"a finite real number{u}")
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an int beyond the float range
+        v = math.inf
     if not math.isfinite(v):
         raise InvalidParameterError(name, value, f"a finite number{u}")
     return v
@@ -101,7 +123,7 @@ def vector(name: str, value: Any, size: int = 3, unit: str = "") -> Array:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError, OverflowError) as exc:
-        raise InvalidInputError(name, _shown(value), valid) from exc
+        raise InvalidInputError(name, value, valid) from exc
     if arr.shape != (size,):
         raise InvalidInputError(name, arr, f"{valid}, got shape {arr.shape}")
     if not np.isfinite(arr).all():
@@ -117,7 +139,7 @@ def array(name: str, value: Any, shape: Sequence[int | None], unit: str = "") ->
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError, OverflowError) as exc:
-        raise InvalidInputError(name, _shown(value), valid) from exc
+        raise InvalidInputError(name, value, valid) from exc
     if arr.ndim != len(shape) or any(
         (n < 1) if want is None else (n != want) for want, n in zip(shape, arr.shape, strict=True)
     ):
@@ -134,7 +156,7 @@ def flags(name: str, value: Any, size: int) -> NDArray[np.bool_]:
         arr = np.asarray(value)
         num = arr if arr.dtype == bool else arr.astype(float)
     except (TypeError, ValueError, OverflowError) as exc:
-        raise InvalidInputError(name, _shown(value), valid) from exc
+        raise InvalidInputError(name, value, valid) from exc
     if num.shape != (size,):
         raise InvalidInputError(name, value, f"{valid}, got shape {num.shape}")
     if num.dtype != bool and not np.isfinite(num).all():
@@ -156,7 +178,7 @@ def samples(name: str, value: Any, unit: str = "") -> tuple[Array, bool]:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise InvalidInputError(name, _shown(value), f"real numbers{u}") from exc
+        raise InvalidInputError(name, value, f"real numbers{u}") from exc
     if arr.ndim > 1:
         raise InvalidInputError(name, arr, f"a number or shape (N,){u}, got shape {arr.shape}")
     if not np.isfinite(arr).all():
@@ -180,7 +202,7 @@ def series(
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
-        raise InvalidInputError(name, _shown(value), f"real numbers{u} of shape {shape}") from exc
+        raise InvalidInputError(name, value, f"real numbers{u} of shape {shape}") from exc
     if arr.ndim != (1 if width is None else 2) or (width is not None and arr.shape[1] != width):
         raise InvalidInputError(name, arr, f"shape {shape}{u}, got {arr.shape}")
     if arr.shape[0] == 0:
@@ -229,9 +251,86 @@ def known_keys(name: str, given: Mapping[str, Any], valid: Iterable[str]) -> Non
         )
 
 
-def _shown(value: Any) -> Any:
-    """Something an error message can print even when ``value`` is ragged or odd."""
+def max_bytes(value: Any = None) -> int:
+    """The memory limit [bytes]: ``value`` if given, else the environment variable
+    ``DELTA_PIN_MAX_BYTES`` if set, else :data:`MAX_BYTES`."""
+    if value is not None:
+        return int(positive("max_bytes", value, "bytes"))
+    env = os.environ.get(MAX_BYTES_VARIABLE)
+    if env is None or not env.strip():
+        return MAX_BYTES
     try:
-        return np.asarray(value, dtype=object)
-    except (TypeError, ValueError):
-        return repr(value)[:200]
+        limit = float(env)
+    except ValueError:
+        limit = math.nan
+    if not (math.isfinite(limit) and limit > 0.0):
+        raise InvalidParameterError(MAX_BYTES_VARIABLE, env, "a number of bytes > 0, e.g. 4e9")
+    return int(limit)
+
+
+def allocation(
+    name: str,
+    value: Any,
+    count: float,
+    bytes_each: float,
+    limit: Any = None,
+    detail: str = "",
+) -> int:
+    """``count`` items of ``bytes_each`` bytes, checked against :func:`max_bytes` (``limit``)
+    before anything is allocated; ``name`` and ``value`` are the input that sets the count,
+    ``detail`` the context (``"over 9.8 s"``).
+
+    Returns the count as an int. Raises :class:`~delta_pin.errors.SizeLimitError` naming
+    the input, the count and the memory it would take."""
+    cap = max_bytes(limit)
+    need = float(count) * float(bytes_each)
+    if not need <= cap:  # also inf and NaN
+        raise SizeLimitError(name, value, float(count), need, cap, detail)
+    return int(count)
+
+
+def _writable_folder(name: str, folder: Path) -> None:
+    """Refuse ``folder`` (to be created if missing) unless files can be written in it."""
+    probe = folder
+    while not probe.exists():  # the nearest existing ancestor decides
+        if probe.parent == probe:
+            break
+        probe = probe.parent
+    if probe.exists() and not probe.is_dir():
+        raise ModelFileError(folder, f"cannot write {name} here: {probe} is a file, not a folder")
+    if not os.access(probe, os.W_OK | os.X_OK):
+        why = "read-only file system or no permission"
+        raise ModelFileError(folder, f"cannot write {name} here: {probe} is not writable ({why})")
+
+
+def output_folder(name: str, path: Any) -> Path:
+    """A folder that output can be written into (created later, when it is missing),
+    checked before any work: not a file, under folders that are, writable. ``name`` is the
+    input (an option) that gave it. Creates nothing."""
+    folder = _path(name, path)
+    if folder.exists() and not folder.is_dir():
+        raise ModelFileError(
+            folder, f"cannot write {name} here: a file stands where a folder is to be"
+        )
+    _writable_folder(name, folder)
+    return folder
+
+
+def output_file(name: str, path: Any) -> Path:
+    """A file path that can be written (replaced if it exists), checked before any work as
+    :func:`output_folder` checks its folder; not a folder itself. Creates nothing."""
+    file = _path(name, path)
+    if file.is_dir() or str(path).endswith(("/", os.sep)):
+        raise ModelFileError(
+            file, f"cannot write {name} here: a folder stands where a file is to be"
+        )
+    _writable_folder(name, file.parent)
+    return file
+
+
+def _path(name: str, path: Any) -> Path:
+    if not isinstance(path, (str, os.PathLike)) or not str(path).strip():
+        raise InvalidParameterError(name, path, "a file system path")
+    if "\0" in str(path):
+        raise InvalidParameterError(name, path, "a file system path (no NUL character)")
+    return Path(path)
