@@ -4,6 +4,7 @@ packaged ``default_cycle.toml``). Positions [m], times [s], angles [rad]."""
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -13,10 +14,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..errors import shown
 from ..robot import kinematics
 from ..robot.parameters import DeltaParameters
 from ..typing import Array, Point
-from ..validation import non_negative, positive, samples
+from ..validation import allocation, non_negative, positive, samples
 from .fileformat import CycleSpec, cycle_dict, decode, parse_cycle
 from .segments import CycleFormatError, Move, Rest, Segment, TimedSegment, point_field, quintic
 from .workspace import check_workspace
@@ -28,10 +30,14 @@ __all__ = [
     "cycle_from_dict",
     "default_cycle",
     "DEFAULT_CYCLE_FILE",
+    "REFERENCE_BYTES",
 ]
 
 #: The default cycle's file, shipped inside the package.
 DEFAULT_CYCLE_FILE = "default_cycle.toml"
+#: Peak memory of :meth:`CartesianTrajectory.precompute` per sample [bytes] (measured:
+#: 872; 153 of them kept), for the size check before it allocates.
+REFERENCE_BYTES = 900.0
 
 
 @dataclass(frozen=True)
@@ -130,7 +136,9 @@ class CartesianTrajectory:
             if timed.name is not None:
                 if timed.name in self.poses:
                     raise CycleFormatError(
-                        f"duplicate segment name {timed.name!r}", segment=timed.index, field="name"
+                        f"duplicate segment name {shown(timed.name)}",
+                        segment=timed.index,
+                        field="name",
                     )
                 self.poses[timed.name] = timed.x_end
         self._t0 = t_start
@@ -260,15 +268,35 @@ class CartesianTrajectory:
         ddq = kinematics.joint_acceleration(q, dq, ddx, self.params)
         return q, dq, ddq
 
-    def time_grid(self, dt: float = 1e-3, t_end: float | None = None) -> Array:
-        """Times k dt [s], k = 0..round(t_end / dt), ``t_end`` [s] default :attr:`duration`."""
+    def time_grid(
+        self, dt: float = 1e-3, t_end: float | None = None, *, max_bytes: int | None = None
+    ) -> Array:
+        """Times k dt [s], k = 0..round(t_end / dt), ``t_end`` [s] default :attr:`duration`.
+
+        Raises :class:`~delta_pin.errors.SizeLimitError` before allocating a grid beyond
+        :func:`~delta_pin.validation.max_bytes` (``max_bytes``)."""
+        n = self._grid_size(dt, t_end, 8.0, max_bytes)
+        return np.arange(n, dtype=float) * float(dt)
+
+    def _grid_size(
+        self, dt: float, t_end: float | None, bytes_each: float, limit: int | None
+    ) -> int:
         step = positive("dt", dt, "s")
         end = self.duration if t_end is None else non_negative("t_end", t_end, "s")
-        return np.arange(int(round(end / step)) + 1, dtype=float) * step
+        ratio = end / step
+        count = float(round(ratio) + 1) if ratio < 1e300 else math.inf
+        over = f"over t_end = {end:g} s" if t_end is not None else f"over the cycle's {end:g} s"
+        return allocation("dt", step, count, bytes_each, limit, over)
 
-    def precompute(self, dt: float = 1e-3, t_end: float | None = None) -> SampledReference:
-        """Cartesian and joint references on :meth:`time_grid` in one vectorised pass."""
-        t = self.time_grid(dt, t_end)
+    def precompute(
+        self, dt: float = 1e-3, t_end: float | None = None, *, max_bytes: int | None = None
+    ) -> SampledReference:
+        """Cartesian and joint references on :meth:`time_grid` in one vectorised pass.
+
+        Its size is checked first (:data:`REFERENCE_BYTES` a sample, against
+        :func:`~delta_pin.validation.max_bytes`; :class:`~delta_pin.errors.SizeLimitError`)."""
+        self._grid_size(dt, t_end, REFERENCE_BYTES, max_bytes)
+        t = self.time_grid(dt, t_end, max_bytes=max_bytes)
         x, dx, ddx = self.sample(t)
         q, dq, ddq = self._joints(x, dx, ddx)
         payload = np.asarray(self.payload_active(t), dtype=bool)

@@ -28,6 +28,7 @@ from typing import Any
 
 import tomli_w
 
+from ..errors import shown
 from ..typing import Point
 from .segments import CycleFormatError, Move, Rest, Segment, point_field
 
@@ -58,8 +59,8 @@ class CycleSpec:
     description: str | None = None
 
 
-def _unknown(given: Mapping[str, Any], allowed: Sequence[str]) -> list[str]:
-    return sorted(k for k in given if k not in allowed)
+def _unknown(given: Mapping[Any, Any], allowed: Sequence[str]) -> list[str]:
+    return sorted(str(k) for k in given if not isinstance(k, str) or k not in allowed)
 
 
 def parse_cycle(data: Any, source: str | Path | None = None) -> CycleSpec:
@@ -76,14 +77,18 @@ def parse_cycle(data: Any, source: str | Path | None = None) -> CycleSpec:
     unknown = _unknown(data, _TOP_KEYS)
     if unknown:
         raise CycleFormatError(
-            f"unknown key(s) {unknown}; allowed: {sorted(_TOP_KEYS)}", path=source, field=unknown[0]
+            f"unknown key(s) {shown(unknown)}; allowed: {sorted(_TOP_KEYS)}",
+            path=source,
+            field=unknown[0],
         )
     for key in ("start", "segments"):
         if key not in data:
             raise CycleFormatError("missing required field", path=source, field=key)
     for key in ("name", "description"):
         if key in data and not isinstance(data[key], str):
-            raise CycleFormatError(f"must be a string, got {data[key]!r}", path=source, field=key)
+            raise CycleFormatError(
+                f"must be a string, got {shown(data[key])}", path=source, field=key
+            )
     try:
         start = point_field(data["start"], "start")
     except CycleFormatError as exc:
@@ -109,15 +114,15 @@ def _segment(item: Any, i: int, source: str | Path | None) -> Segment:
             "missing required field ('move' or 'rest')", path=source, segment=i, field="type"
         )
     kind = item["type"]
-    if kind not in _SEGMENT_KEYS:
+    if not isinstance(kind, str) or kind not in _SEGMENT_KEYS:
         raise CycleFormatError(
-            f"must be 'move' or 'rest', got {kind!r}", path=source, segment=i, field="type"
+            f"must be 'move' or 'rest', got {shown(kind)}", path=source, segment=i, field="type"
         )
     allowed = _SEGMENT_KEYS[kind]
     unknown = _unknown(item, allowed)
     if unknown:
         raise CycleFormatError(
-            f"unknown key(s) {unknown} for a {kind}; allowed: {sorted(allowed)}",
+            f"unknown key(s) {shown(unknown)} for a {kind}; allowed: {sorted(allowed)}",
             path=source,
             segment=i,
             field=unknown[0],
@@ -162,7 +167,7 @@ def file_type(path: str | Path) -> str:
     suffix = Path(path).suffix.lower()
     if suffix not in SUFFIXES:
         raise CycleFormatError(
-            f"unsupported file type {Path(path).suffix!r}; use .toml or .json", path=path
+            f"unsupported file type {shown(Path(path).suffix)}; use .toml or .json", path=path
         )
     return suffix
 
@@ -178,6 +183,13 @@ def decode(text: str, path: str | Path) -> Any:
         raise CycleFormatError(
             f"invalid JSON at line {exc.lineno}, column {exc.colno}: {exc.msg}", path=path
         ) from exc
+    except RecursionError:
+        raise CycleFormatError(
+            f"invalid {suffix[1:].upper()}: nested too deeply",
+            path=path,
+        ) from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise CycleFormatError(f"invalid {suffix[1:].upper()}: {exc}", path=path) from exc
 
 
 def encode(data: Mapping[str, Any], path: str | Path) -> str:

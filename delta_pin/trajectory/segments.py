@@ -12,7 +12,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import InvalidParameterError, TrajectoryError
+from ..errors import InvalidParameterError, TrajectoryError, shown
 from ..typing import Array, Point
 from ..validation import flag, positive, real, samples, vector
 
@@ -131,7 +131,7 @@ def _field(check: Callable[..., Any], field: str, value: Any, *args: Any) -> Any
         return check(field, value, *args)
     except InvalidParameterError as exc:
         raise CycleFormatError(
-            f"must be {exc.valid}, got {value!r} ({type(value).__name__})", field=field
+            f"must be {exc.valid}, got {shown(value)} ({type(value).__name__})", field=field
         ) from None
 
 
@@ -139,13 +139,13 @@ def point_field(value: Any, field: str) -> Point:
     """Three finite coordinates [m] (numbers, not strings or booleans)."""
     if isinstance(value, (str, bytes, Mapping)) or not isinstance(value, (Sequence, np.ndarray)):
         raise CycleFormatError(
-            f"must be a list of 3 coordinates [m], got {value!r} ({type(value).__name__})",
+            f"must be a list of 3 coordinates [m], got {shown(value)} ({type(value).__name__})",
             field=field,
         )
     items = list(value)
     if len(items) != 3:
         raise CycleFormatError(
-            f"must have 3 coordinates [x, y, z] [m], got {len(items)}: {value!r}", field=field
+            f"must have 3 coordinates [x, y, z] [m], got {len(items)}: {shown(value)}", field=field
         )
     out = []
     for k, v in enumerate(items):
@@ -153,7 +153,8 @@ def point_field(value: Any, field: str) -> Point:
             out.append(real(field, v, "m"))
         except InvalidParameterError as exc:
             raise CycleFormatError(
-                f"coordinate {k} must be {exc.valid}, got {v!r} ({type(v).__name__})", field=field
+                f"coordinate {k} must be {exc.valid}, got {shown(v)} ({type(v).__name__})",
+                field=field,
             ) from None
     return (out[0], out[1], out[2])
 
@@ -162,7 +163,7 @@ def _name(value: Any) -> str | None:
     if value is None:
         return None
     if not isinstance(value, str) or not value.strip():
-        raise CycleFormatError(f"must be a non-empty string, got {value!r}", field="name")
+        raise CycleFormatError(f"must be a non-empty string, got {shown(value)}", field="name")
     if value == "start":
         raise CycleFormatError("'start' is reserved for the start point", field="name")
     return value

@@ -13,7 +13,7 @@ from ..errors import WorkspaceViolationError
 from ..robot import kinematics
 from ..robot.parameters import DeltaParameters
 from ..typing import Array
-from ..validation import positive, real
+from ..validation import allocation, positive, real
 from .segments import TimedSegment
 
 __all__ = [
@@ -34,6 +34,9 @@ DEFAULT_JOINT_MARGIN = math.radians(2.0)
 DEFAULT_MIN_MEASURE = 0.05
 #: Sampling step of :func:`check_workspace` [s].
 DEFAULT_CHECK_DT = 1e-3
+#: Peak memory of :func:`check_workspace` per sample [bytes] (measured: 540), for the size
+#: check before it allocates.
+CHECK_BYTES = 600.0
 
 
 class _Path(Protocol):
@@ -97,6 +100,25 @@ def _reason(
     return "not in the robot's assembly mode (forward kinematics returns another point)"
 
 
+def _check_times(traj: _Path, step: float) -> Array:
+    """The sample times of the check: k dt within each move, and every segment boundary
+    (a rest holds one point, so its ends stand for it: a long rest costs nothing)."""
+    moves = [s for s in traj.timeline if s.kind == "move"]
+    with np.errstate(over="ignore", invalid="ignore"):  # t / dt overflowing: counted as NaN
+        lo = np.ceil(np.array([s.t_start for s in moves]) / step)
+        hi = np.floor(np.array([s.t_end for s in moves]) / step)
+        count = float(np.maximum(hi - lo + 1.0, 0.0).sum()) + len(traj.timeline) + 1.0
+    if moves:
+        longest = max(moves, key=lambda s: s.duration)
+        what = f"segments[{longest.index}], a move of {longest.duration:g} s"
+        detail = f"for the workspace check of the moves (the longest: {what})"
+        allocation("dt", step, count, CHECK_BYTES, None, detail)
+    grids = [np.arange(a, b + 1.0) * step for a, b in zip(lo, hi, strict=True) if b >= a]
+    boundaries = [0.0] + [s.t_end for s in traj.timeline]
+    t = np.union1d(np.concatenate([np.asarray(boundaries), *grids]), boundaries)
+    return t[t <= traj.duration]
+
+
 def check_workspace(
     traj: _Path,
     params: DeltaParameters | None = None,
@@ -128,9 +150,7 @@ def check_workspace(
     step = positive("dt", dt, "s")
     margin = real("margin", margin)
     joint_margin = real("joint_margin", joint_margin, "rad")
-    boundaries = [0.0] + [s.t_end for s in traj.timeline]
-    t = np.union1d(np.arange(int(math.ceil(traj.duration / step)) + 1) * step, boundaries)
-    t = t[t <= traj.duration]
+    t = _check_times(traj, step)
     x, _, _ = traj.sample(t)
     ok = _point_ok(x, p, margin, joint_margin, min_measure)
     if ok.all():
