@@ -43,6 +43,7 @@ from ..trajectory.io import load_cycle
 from ..typing import Array
 from ..validation import positive, positive_int, positive_or_none
 from .jsonfile import write_json as write_json
+from .plan import check_control_dt, run_periods
 from .recorder import Recorder
 from .results import DEFAULT_CONFIG_EVERY, RunResult, run_name
 from .scenarios import Scenario, get_scenario
@@ -116,6 +117,7 @@ def run_closed_loop(
     max_error: float | None = DEFAULT_MAX_ERROR,
     config_every: int = DEFAULT_CONFIG_EVERY,
     reference: SampledReference | None = None,
+    max_bytes: int | None = None,
 ) -> RunResult:
     """Run ``controller`` on ``plant`` along ``trajectory`` in ``scenario``.
 
@@ -139,13 +141,18 @@ def run_closed_loop(
             control periods (for the Meshcat playback).
         reference: a precomputed ``trajectory.precompute(control_dt, duration)``
             (to share it between runs); computed here when ``None``.
+        max_bytes: the memory limit [bytes] (default
+            :func:`~delta_pin.validation.max_bytes`).
 
     Returns:
         A :class:`RunResult`.
 
     Raises:
         InvalidParameterError: a bad period, ``record_every``, ``config_every`` or
-            ``max_error``, or ``plant.dt`` not dividing ``control_dt``.
+            ``max_error``, ``plant.dt`` not dividing ``control_dt``, or a control period
+            that does not resolve the trajectory (:func:`~delta_pin.sim.plan.check_control_dt`:
+            every segment, and the run, at least ten periods).
+        SizeLimitError: a run beyond the memory limit (checked before it allocates).
         InvalidInputError: a reference sampled at another period, or a controller
             that does not return three torques.
         SimulationDivergedError: the run diverged (non-finite state or torque,
@@ -155,14 +162,15 @@ def run_closed_loop(
     sc = get_scenario(scenario)
     if not isinstance(trajectory, CartesianTrajectory):
         raise InvalidParameterError("trajectory", trajectory, "a CartesianTrajectory")
-    dt_c = positive("control_dt", control_dt, "s")
+    dt_c = check_control_dt(trajectory, control_dt, duration)
+    run_periods(trajectory, dt_c, duration, max_bytes)
     substeps = _substeps(positive("plant.dt", plant.dt, "s"), dt_c)
     rec = positive_int("record_every", record_every)
     cfg_every = positive_int("config_every", config_every)
     err_max = positive_or_none("max_error", max_error, "rad")
     lim = math.inf if err_max is None else err_max
     if reference is None:
-        ref = trajectory.precompute(dt_c, duration)
+        ref = trajectory.precompute(dt_c, duration, max_bytes=max_bytes)
     else:
         ref = reference
         if abs(ref.dt - dt_c) > 1e-12 * dt_c:
@@ -183,7 +191,7 @@ def run_closed_loop(
             "cycle": trajectory.to_dict(),
         },
         "control_dt_s": dt_c,
-        "control_rate_hz": 1.0 / dt_c,
+        "control_rate_Hz": 1.0 / dt_c,
         "plant_substeps": substeps,
         "simulated_duration_s": float(ref.t[-1]),
         "record_every": rec,
@@ -328,6 +336,7 @@ def simulate(
     progress: Progress | None = None,
     name: str | None = None,
     max_error: float | None = DEFAULT_MAX_ERROR,
+    max_bytes: int | None = None,
 ) -> RunResult:
     """Build a plant, a controller and a trajectory by name and run them.
 
@@ -345,7 +354,8 @@ def simulate(
         params: the robot (``None``: the paper's).
         controller_options: keyword arguments of the controller (gains, order, ...).
         plant_options: other keyword arguments of the plant.
-        record_every, progress, name, max_error: see :func:`run_closed_loop`.
+        record_every, progress, name, max_error, max_bytes: see :func:`run_closed_loop`
+            (the control period and the size are checked before the plant is built).
     """
     import controllers as ctl
 
@@ -355,7 +365,8 @@ def simulate(
         traj = trajectory
     else:
         traj = load_cycle(trajectory, params)
-    dt_c = positive("control_dt", control_dt, "s")
+    dt_c = check_control_dt(traj, control_dt, duration)
+    run_periods(traj, dt_c, duration, max_bytes)
     dt_p = default_plant_dt(dt_c) if plant_dt is None else positive("plant_dt", plant_dt, "s")
     plant_obj = make_plant(
         plant,
@@ -379,4 +390,5 @@ def simulate(
         duration=duration,
         name=name,
         max_error=max_error,
+        max_bytes=max_bytes,
     )
