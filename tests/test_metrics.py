@@ -154,9 +154,11 @@ def test_settling_times(cycle: CartesianTrajectory, t: np.ndarray) -> None:
     assert res["pick_descent"].settling_time == pytest.approx(0.2, abs=1.5 * DT)
     assert res["pick_descent"].band == DEFAULT_SETTLING_BAND
     assert res["pick_descent"].window_end == pytest.approx(by_name["pick_lift"].t_start)
+    assert res["pick_descent"].status == "settled"
     # Moves directly followed by another move have no window: NaN.
     assert math.isnan(res["above_pick"].settling_time)
     assert math.isnan(res["pick_lift"].settling_time)
+    assert res["above_pick"].status == res["pick_lift"].status == "no_window"
     # Later moves: error already inside the band at their end -> 0.
     assert res["place_descent"].settling_time == 0.0
     assert res["home"].settling_time == 0.0
@@ -168,6 +170,14 @@ def test_settling_never_and_relative_band(cycle: CartesianTrajectory, t: np.ndar
     res = {s.name: s for s in settling_times(t, e_x, cycle)}
     assert math.isnan(res["pick_descent"].settling_time)
     assert math.isnan(res["place_descent"].settling_time)
+    assert res["pick_descent"].status == res["home"].status == "never_settled"
+    # data that stops in the place rest: the place descent has not settled yet, and the
+    # later moves were never reached; neither is "never settled"
+    cut = t <= 6.0
+    res = {s.name: s for s in settling_times(t[cut], e_x[cut], cycle)}
+    assert res["pick_descent"].status == "never_settled"
+    assert res["place_descent"].status == res["home"].status == "not_reached"
+    assert all(math.isnan(res[k].settling_time) for k in ("place_descent", "home"))
     # 2 % of the move: 1.6 mm for the 0.08 m descents, so 1 mm is inside from the start.
     res = {s.name: s for s in settling_times(t, e_x, cycle, band=0.0, rel_band=0.02)}
     assert res["pick_descent"].band == pytest.approx(0.0016)
@@ -198,10 +208,14 @@ def test_compute_metrics_bundle(cycle: CartesianTrajectory, t: np.ndarray) -> No
     d = m.to_dict()
     text = json.dumps(d, allow_nan=False)  # NaN settling times became None
     assert json.loads(text)["rmse_cartesian_cm"] == pytest.approx(0.2)
-    assert d["settling"][0]["settling_time"] is None
+    # above_pick is followed at once by pick_descent: no time to settle, said so
+    assert d["settling"][0]["settling_time_s"] is None
+    assert d["settling"][0]["status"] == "no_window"
+    assert d["settling"][0]["band_m"] == DEFAULT_SETTLING_BAND
+    assert d["torque_rms_N_m"] == pytest.approx([1.0, 2.0, 3.0]) and d["duration_s"] == 10.0
     assert d["steady_state"][1]["name"] == "place"
     better = compute_metrics(t, 0.5 * e_q, 0.5 * e_x, None, cycle)
-    assert better.torque_rms is None and better.to_dict()["torque_rms"] is None
+    assert better.torque_rms is None and better.to_dict()["torque_rms_N_m"] is None
     assert better.improvement_over(m) == pytest.approx({"cartesian": 50.0, "joint": 50.0})
 
 

@@ -100,9 +100,11 @@ def test_plant_names_and_configs() -> None:
     assert plant_name(make_plant("simplified")) == "simplified"
     assert plant_name(make_plant("full")) == "full"
     assert plant_name(object()) == "object"
-    cfg = plant_config(make_plant("full", torque_limit=3.0))
-    assert cfg["kind"] == "full" and cfg["class"] == "FullPlant" and cfg["torque_limit"] == 3.0
-    assert cfg["dt_s"] == 1e-3 and len(cfg["baumgarte"]) == 2
+    plant = make_plant("full", torque_limit=3.0)
+    cfg = plant_config(plant)
+    assert cfg["kind"] == "full" and cfg["class"] == "FullPlant"
+    assert cfg["torque_limit_N_m"] == 3.0 and cfg["dt_s"] == 1e-3
+    assert (cfg["baumgarte_kp_per_s2"], cfg["baumgarte_kd_per_s"]) == tuple(plant.baumgarte)
 
 
 def test_default_plant_dt_divides_the_period() -> None:

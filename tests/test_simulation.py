@@ -362,12 +362,12 @@ def test_save_writes_json_csv_npz(tmp_path: Path) -> None:
     data = json.loads(paths["json"].read_text())
     assert data["metrics"]["rmse_joint_deg"] == pytest.approx(res.metrics.rmse_joint_deg)
     assert data["scenario"]["payload"]["mass_kg"] == 1.0
-    assert data["config"]["control_rate_hz"] == pytest.approx(1000.0)
+    assert data["config"]["control_rate_Hz"] == pytest.approx(1000.0)
     header = paths["csv"].read_text().splitlines()[0].split(",")
     table = np.loadtxt(paths["csv"], delimiter=",", skiprows=1)
     assert table.shape == (len(res), len(header))
-    assert header[:2] == ["t_s", "payload"] and "compensation1_Nm" in header
-    assert np.allclose(table[:, header.index("tau2_Nm")], res.tau[:, 1], rtol=1e-9, atol=1e-12)
+    assert header[:2] == ["t_s", "payload"] and "compensation1_N_m" in header
+    assert np.allclose(table[:, header.index("tau2_N_m")], res.tau[:, 1], rtol=1e-9, atol=1e-12)
     with np.load(paths["npz"]) as npz:
         assert {"t", "q", "x_desired", "x", "payload", "payload_mass"} <= set(npz.files)
         assert npz["q"].shape == (len(npz["t"]), 21)

@@ -155,10 +155,14 @@ def plant_config(plant: object) -> dict[str, Any]:
         "class": type(plant).__name__,
         "dt_s": float(getattr(plant, "dt", math.nan)),
     }
-    for attr in ("integrator", "mass_model", "torque_limit", "baumgarte"):
+    for attr in ("integrator", "mass_model"):
         if hasattr(plant, attr):
-            value = getattr(plant, attr)
-            out[attr] = list(value) if isinstance(value, tuple) else value
+            out[attr] = getattr(plant, attr)
+    if hasattr(plant, "torque_limit"):
+        out["torque_limit_N_m"] = plant.torque_limit
+    if hasattr(plant, "baumgarte"):  # (Kp [1/s^2], Kd [1/s])
+        kp, kd = plant.baumgarte
+        out["baumgarte_kp_per_s2"], out["baumgarte_kd_per_s"] = kp, kd
     for attr in ("friction", "encoder"):
         if getattr(plant, attr, None) is not None:
             out[attr] = repr(getattr(plant, attr))

@@ -11,6 +11,8 @@ Inputs are sampled signals on a common time base:
 
 SI units inside; the paper-style outputs are in centimetres (Cartesian) and
 degrees (joint), as in Tables IV-V, and say so in their names (``_cm``, ``_deg``).
+In the dictionaries of :meth:`Metrics.to_dict` (the ``metrics`` of a run file) every
+field with a unit ends with it (``_s``, ``_m``, ``_N_m``, ...: :data:`UNIT_SUFFIXES`).
 Every sample counts equally (the paper's 1/N), so the signals should be
 sampled uniformly. Bad arrays raise :class:`~delta_pin.errors.InvalidInputError`,
 bad scalars :class:`~delta_pin.errors.InvalidParameterError`.
@@ -19,8 +21,8 @@ bad scalars :class:`~delta_pin.errors.InvalidParameterError`.
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import dataclass, field, fields, is_dataclass
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -42,6 +44,8 @@ __all__ = [
     "RestError",
     "Settling",
     "Metrics",
+    "SettlingStatus",
+    "UNIT_SUFFIXES",
     "compute_metrics",
     "DEFAULT_STEADY_WINDOW",
     "DEFAULT_SETTLING_BAND",
@@ -52,6 +56,15 @@ __all__ = [
 DEFAULT_STEADY_WINDOW = 0.05
 #: Default settling band on the Cartesian error norm [m] (0.1 mm).
 DEFAULT_SETTLING_BAND = 1e-4
+
+#: How a unit is spelt at the end of a field name in the files: ``<name>_<suffix>``.
+UNIT_SUFFIXES = {"s": "s", "m": "m", "N m": "N_m", "cm": "cm", "deg": "deg"}
+
+#: How the settling after a move ended: "settled" (``settling_time`` finite);
+#: "never_settled" (outside the band at the end of its observed window); "not_reached"
+#: (the data ends before the window does, outside the band: a partial run, or one
+#: shorter than the cycle); "no_window" (the next move starts at once: no time to settle).
+SettlingStatus = Literal["settled", "never_settled", "not_reached", "no_window"]
 
 _M_TO_CM = 100.0
 _RAD_TO_DEG = 180.0 / math.pi
@@ -133,14 +146,18 @@ class RestError:
 
     index: int
     name: str | None
-    t_start: float
-    t_end: float
-    duration: float
+    t_start: float = field(metadata={"unit": "s"})
+    t_end: float = field(metadata={"unit": "s"})
+    duration: float = field(metadata={"unit": "s"})
     payload: bool
-    window: float
+    window: float = field(metadata={"unit": "s"})
     n_samples: int
     joint_error_deg: float
     cartesian_error_cm: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready, each field with a unit named with it (``t_end_s``); NaN as ``None``."""
+        return _with_units(self)
 
 
 @dataclass(frozen=True)
@@ -159,15 +176,23 @@ class Settling:
             ``window_end``; 0 if already inside at ``t_end``; NaN if it is still
             outside at the end of the window (never settles) or the window holds
             no sample (e.g. a move followed directly by another move).
+        status: why (:data:`SettlingStatus`): "settled", "never_settled",
+            "not_reached" or "no_window".
     """
 
     index: int
     name: str | None
-    t_end: float
-    window_end: float
-    distance: float
-    band: float
-    settling_time: float
+    t_end: float = field(metadata={"unit": "s"})
+    window_end: float = field(metadata={"unit": "s"})
+    distance: float = field(metadata={"unit": "m"})
+    band: float = field(metadata={"unit": "m"})
+    settling_time: float = field(metadata={"unit": "s"})
+    status: SettlingStatus = "settled"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready, each field with a unit named with it (``band_m``); NaN as ``None``
+        (``status`` says why a settling time is missing)."""
+        return _with_units(self)
 
 
 def steady_state_errors(
@@ -228,7 +253,7 @@ def settling_times(
     sample for the last move. The settling time [s] is the time after the move's
     end from which |e_x| stays within the band until the end of the window; NaN
     if the error is outside the band at the window's last sample, or the window
-    holds no sample.
+    holds no sample, and then :attr:`Settling.status` says which.
     """
     tt = series("t", t, increasing=True, unit="s")
     ex = series("e_x", e_x, 3, length=tt.shape[0])
@@ -243,13 +268,17 @@ def settling_times(
         b = max(band, rel_band * seg.distance)
         sel = np.flatnonzero((tt >= seg.t_end - _TIME_TOL) & (tt <= end + _TIME_TOL))
         ts = math.nan
+        at_once = nxt is not None and nxt.t_start <= seg.t_end + _TIME_TOL
+        status: SettlingStatus = "no_window" if at_once else "not_reached"
         if sel.size and end > seg.t_end:
             outside = nx[sel] > b
             if not outside.any():
-                ts = 0.0
+                ts, status = 0.0, "settled"
             elif not outside[-1]:
                 last = int(np.flatnonzero(outside)[-1])
-                ts = max(float(tt[sel[last + 1]]) - seg.t_end, 0.0)
+                ts, status = max(float(tt[sel[last + 1]]) - seg.t_end, 0.0), "settled"
+            elif tt[-1] >= end - _TIME_TOL:
+                status = "never_settled"
         out.append(
             Settling(
                 index=seg.index,
@@ -259,6 +288,7 @@ def settling_times(
                 distance=seg.distance,
                 band=b,
                 settling_time=ts,
+                status=status,
             )
         )
     return out
@@ -289,17 +319,17 @@ class Metrics:
     rmse_joint_deg: float
     max_cartesian_error_cm: float
     max_joint_error_deg: tuple[float, float, float]
-    torque_rms: tuple[float, float, float] | None
-    torque_max: tuple[float, float, float] | None
+    torque_rms: tuple[float, float, float] | None = field(metadata={"unit": "N m"})
+    torque_max: tuple[float, float, float] | None = field(metadata={"unit": "N m"})
     steady_state: tuple[RestError, ...]
     settling: tuple[Settling, ...]
-    duration: float
+    duration: float = field(metadata={"unit": "s"})
     n_samples: int
 
     def to_dict(self) -> dict[str, Any]:
-        """Plain JSON-ready dictionary (lists instead of tuples, NaN as ``None``)."""
-        result: dict[str, Any] = json_ready(asdict(self))
-        return result
+        """Plain JSON-ready dictionary (lists instead of tuples, NaN as ``None``), each
+        field with a unit named with it (``torque_rms_N_m``, ``settling[].band_m``)."""
+        return _with_units(self)
 
     def improvement_over(self, baseline: Metrics) -> dict[str, float]:
         """Improvement [%] of these RMSEs over a baseline run's (Tables IV-V):
@@ -308,6 +338,20 @@ class Metrics:
             "cartesian": improvement_percent(baseline.rmse_cartesian_cm, self.rmse_cartesian_cm),
             "joint": improvement_percent(baseline.rmse_joint_deg, self.rmse_joint_deg),
         }
+
+
+def _with_units(obj: Any) -> dict[str, Any]:
+    """The fields of the dataclass ``obj``, JSON-ready, each name suffixed with its unit."""
+    out: dict[str, Any] = {}
+    for f in fields(obj):
+        value = getattr(obj, f.name)
+        unit = f.metadata.get("unit")
+        key = f"{f.name}_{UNIT_SUFFIXES[unit]}" if unit else f.name
+        if isinstance(value, tuple) and value and is_dataclass(value[0]):
+            out[key] = [_with_units(v) for v in value]
+        else:
+            out[key] = json_ready(value)
+    return out
 
 
 def _triple(a: Array) -> tuple[float, float, float]:

@@ -7,7 +7,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -184,16 +183,16 @@ class RunResult:
 
         add([f"q{i}_rad" for i in joints], self.q_true)
         add([f"q{i}_measured_rad" for i in joints], self.q)
-        add([f"dq{i}_rad_s" for i in joints], self.dq)
+        add([f"dq{i}_rad_per_s" for i in joints], self.dq)
         add([f"q{i}_desired_rad" for i in joints], self.q_desired)
-        add([f"dq{i}_desired_rad_s" for i in joints], self.dq_desired)
+        add([f"dq{i}_desired_rad_per_s" for i in joints], self.dq_desired)
         add([f"e_q{i}_rad" for i in joints], self.e_q)
         add([f"{a}_m" for a in axes], self.x)
         add([f"{a}_desired_m" for a in axes], self.x_desired)
         add([f"e_{a}_m" for a in axes], self.e_x)
-        add([f"tau{i}_Nm" for i in joints], self.tau)
+        add([f"tau{i}_N_m" for i in joints], self.tau)
         for key, arr in self.terms.items():
-            add([f"{key}{i}_Nm" for i in joints], arr)
+            add([f"{key}{i}_N_m" for i in joints], arr)
         header = [h for names, _ in blocks for h in names]
         return header, np.hstack([arr for _, arr in blocks])
 
@@ -265,7 +264,6 @@ class RunResult:
         ]
         if m.torque_rms is not None:
             lines.append("  torque RMS " + " ".join(f"{v:.4f}" for v in m.torque_rms) + " N m")
-        t_last = float(self.t[-1]) if len(self) else -math.inf
         for r in m.steady_state:
             loaded = ", payload" if r.payload and self.scenario.carries else ""
             where = f"  end of rest {r.name or r.index} ({r.duration:g} s{loaded}): "
@@ -278,10 +276,10 @@ class RunResult:
         settle = []
         for s in m.settling:
             label = s.name or str(s.index)
-            if math.isfinite(s.settling_time):
+            if s.status == "settled":
                 settle.append(f"{label} {s.settling_time:.3f}")
             else:
-                settle.append(f"{label} {'not reached' if s.t_end > t_last else 'never'}")
+                settle.append(f"{label} {s.status.replace('_', ' ')}")
         if settle:
             lines.append(
                 f"  settling time to {m.settling[0].band * 1e3:g} mm [s]: " + ", ".join(settle)
