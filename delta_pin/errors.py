@@ -309,7 +309,8 @@ def shown(value: Any) -> str:
 
 def _bytes(n: float) -> str:
     """A size in bytes for people: ``1.5 GB``."""
-    for unit, scale in (("PB", 1e15), ("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
+    units = (("EB", 1e18), ("PB", 1e15), ("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3))
+    for unit, scale in units:
         if n >= scale:
             return f"{n / scale:.3g} {unit}"
     return f"{n:.0f} bytes"

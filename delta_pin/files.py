@@ -27,6 +27,7 @@ __all__ = [
     "staged_folder",
     "read_manifest",
     "sigterm_as_interrupt",
+    "Terminated",
 ]
 
 #: Name of the manifest a complete results folder holds (written last).
@@ -177,8 +178,9 @@ def read_manifest(folder: str | os.PathLike[str], verify: bool = True) -> dict[s
     return manifest
 
 
-class _Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where the process is, so cleanup handlers run as for Ctrl-C."""
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where the process is, so cleanup handlers run as for Ctrl-C
+    (a KeyboardInterrupt: catch this class to tell the two apart)."""
 
 
 @contextlib.contextmanager
@@ -190,7 +192,7 @@ def sigterm_as_interrupt() -> Iterator[None]:
         return
 
     def handler(signum: int, frame: FrameType | None) -> None:
-        raise _Terminated(f"signal {signum}")
+        raise Terminated(f"signal {signum}")
 
     try:
         previous = signal.signal(signal.SIGTERM, handler)

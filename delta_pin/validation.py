@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import os
+import tempfile
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -298,9 +299,12 @@ def _writable_folder(name: str, folder: Path) -> None:
         probe = probe.parent
     if probe.exists() and not probe.is_dir():
         raise ModelFileError(folder, f"cannot write {name} here: {probe} is a file, not a folder")
-    if not os.access(probe, os.W_OK | os.X_OK):
-        why = "read-only file system or no permission"
-        raise ModelFileError(folder, f"cannot write {name} here: {probe} is not writable ({why})")
+    try:  # a file nobody sees (O_TMPFILE where the system has it), gone when closed
+        with tempfile.TemporaryFile(dir=probe):
+            pass
+    except OSError as exc:
+        why = exc.strerror or type(exc).__name__
+        raise ModelFileError(folder, f"cannot write {name} here: {probe}: {why}") from None
 
 
 def output_folder(name: str, path: Any) -> Path:

@@ -451,7 +451,7 @@ def test_cli_simulate_summary_and_errors(capsys: pytest.CaptureFixture[str]) -> 
     assert "RMSE_C" in out and "RMSE_J" in out and "end of rest" in out
     assert main(["simulate", "--controller", "pd", "--order", "2", "--no-progress"]) == 1
     assert "order" in capsys.readouterr().err
-    assert main(["simulate", "--control-rate", "0", "--no-progress"]) == 1
+    assert main(["simulate", "--control-rate", "0", "--no-progress"]) == 2  # a usage error
     assert main(["simulate", "--payload-mass", "2", "--no-progress"]) == 1  # needs scenario 2
     assert main(["simulate", "--plant-dt", "0.0003", "--no-progress"]) == 1
     assert "whole multiple" in capsys.readouterr().err

@@ -14,13 +14,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InvalidParameterError
+from ..errors import ModelFileError
 from ..files import write_text_atomic
 from ..robot.model import DeltaModel
 from ..robot.parameters import DeltaParameters
 from ..trajectory.cycle import CartesianTrajectory
 from ..typing import Array
-from ..validation import positive_int
+from ..validation import output_folder, positive_int
 from .jsonfile import json_ready, write_json
 from .metrics import Metrics, compute_metrics
 from .record import RunRecord
@@ -238,10 +238,11 @@ class RunResult:
     ) -> dict[str, Path]:
         """Write ``<name>.json``, ``<name>.csv`` and ``<name>.npz`` into ``folder``
         (created if needed), each atomically. Returns {"json": path, ...}."""
-        out_dir = Path(folder)
-        if out_dir.exists() and not out_dir.is_dir():
-            raise InvalidParameterError("folder", str(folder), "a folder (this is a file)")
-        out_dir.mkdir(parents=True, exist_ok=True)
+        out_dir = output_folder("folder", folder)
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ModelFileError(out_dir, f"cannot create the folder: {exc.strerror}") from exc
         paths: dict[str, Path] = {}
         if csv_file:
             paths["csv"] = self.write_csv(out_dir / f"{self.name}.csv")

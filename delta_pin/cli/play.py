@@ -1,0 +1,67 @@
+"""The ``play`` command: replay a saved run in Meshcat, or export it as HTML."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from ..validation import output_file
+from .options import Runner, count, port, positive_number
+
+__all__ = ["add_play"]
+
+
+def add_play(sub: argparse._SubParsersAction) -> Runner:
+    p = sub.add_parser(
+        "play",
+        help="replay a saved run (.npz from reproduce or simulate --out) live in Meshcat",
+        description=(
+            "Start a Meshcat server on loopback, print its address, wait for a browser to "
+            "connect, then replay the run's motion (robot, payload, desired and actual paths) "
+            "at --speed times real time. Ctrl-C stops it; the server never outlives the command."
+        ),
+    )
+    p.add_argument(
+        "result", type=Path, help="a run's .npz file (e.g. results/runs/full-s2-pd-bsnn.npz)"
+    )
+    p.add_argument(
+        "--speed", type=positive_number, default=1.0, help="playback speed (1: real time)"
+    )
+    p.add_argument("--host", default="127.0.0.1", help="address the page is served on (loopback)")
+    p.add_argument("--port", type=port, default=None, help="web port (default: the first free)")
+    p.add_argument("--open", action="store_true", help="open the page in the default browser")
+    p.add_argument("--no-wait", action="store_true", help="play without waiting for a browser")
+    p.add_argument("--repeat", type=count, default=1, help="play it this many times")
+    p.add_argument(
+        "--html", type=Path, default=None, metavar="FILE",
+        help="instead of playing, write the run as a self-contained HTML animation",
+    )  # fmt: skip
+    return _run_play
+
+
+def _run_play(args: argparse.Namespace) -> int:
+    from ..view import export_file, play_file
+
+    if args.html is not None:
+        output_file("--html", args.html)
+        print(export_file(args.result, args.html))
+        return 0
+    play_file(
+        args.result,
+        speed=args.speed,
+        host=args.host,
+        port=args.port,
+        open=args.open,
+        wait_for_browser=0.0 if args.no_wait else None,
+        repeat=args.repeat,
+        on_ready=lambda url: print(
+            f"Meshcat: {url} "
+            + (
+                "(playing; Ctrl-C to stop)"
+                if args.no_wait
+                else "(waiting for a browser; Ctrl-C to stop)"
+            ),
+            flush=True,
+        ),
+    )
+    return 0

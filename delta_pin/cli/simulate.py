@@ -1,0 +1,228 @@
+"""``simulate``: one closed-loop case (:func:`delta_pin.sim.runner.simulate`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+from ..dynamics.integrator import INTEGRATORS
+from ..dynamics.registry import PLANTS
+from ..errors import InvalidParameterError
+from ..robot.model import MASS_MODELS
+from ..sim.scenarios import SCENARIOS
+from ..validation import output_folder
+from .checks import check_run, cycle
+from .options import (
+    Runner,
+    add_control_rate,
+    count,
+    finite,
+    listed,
+    non_negative_number,
+    positive_number,
+    scenarios_help,
+)
+
+__all__ = ["add_simulate"]
+
+
+def add_simulate(sub: argparse._SubParsersAction) -> Runner:
+    p = sub.add_parser(
+        "simulate",
+        help="run one closed-loop case (any controller, plant, scenario or trajectory)",
+        description=(
+            "Simulate one controller on one plant along the default pick-and-place cycle (or "
+            "--trajectory FILE) in scenario 1 or 2, and print its metrics: RMSE_C [cm] "
+            "(Eq. 19), RMSE_J [deg] (Eq. 20), maximum errors, torque RMS, the steady-state "
+            "error at the end of each rest and the settling time after each move. With --out, "
+            "also write <name>.json (metrics, configuration), <name>.csv (time series) and "
+            "<name>.npz (for the Meshcat playback)."
+        ),
+    )
+    import controllers
+
+    p.add_argument(
+        "--controller",
+        default="pd-bsnn",
+        metavar="NAME",
+        help=listed(controllers.CONTROLLER_NAMES, "pd-bsnn")
+        + f" (the model-based ones, {listed(controllers.MODEL_BASED, last='and')}, use the "
+        "paper's simplified model, Eq. 12, without the payload)",
+    )
+    p.add_argument(
+        "--plant",
+        choices=tuple(PLANTS),
+        default="simplified",
+        help="; ".join(
+            f"{e.name}: {e.help}" + (" (default)" if e.name == "simplified" else "")
+            for e in PLANTS.values()
+        ),
+    )
+    p.add_argument(
+        "--scenario",
+        type=int,
+        choices=tuple(SCENARIOS),
+        default=1,
+        help=scenarios_help("1") + "; see --payload-mass",
+    )
+    p.add_argument(
+        "--trajectory", type=Path, default=None, metavar="FILE", help="cycle file (TOML or JSON)"
+    )
+    p.add_argument(
+        "--duration",
+        type=non_negative_number,
+        default=None,
+        metavar="S",
+        help="simulated time [s] (default: the cycle's; after it the end point is held)",
+    )
+    add_control_rate(p)
+    p.add_argument(
+        "--plant-dt",
+        type=positive_number,
+        default=None,
+        metavar="S",
+        help="plant integration step [s]; must divide the control period (default: the "
+        "largest step <= 1 ms that does)",
+    )
+    p.add_argument(
+        "--integrator",
+        choices=INTEGRATORS,
+        default="rk4",
+        help=f"plant integrator: {listed(INTEGRATORS, 'rk4')} (dynamics calls a step: "
+        "semi-implicit Euler 1, midpoint 2, rk4 4; MuJoCo has its own, rk4 among them)",
+    )
+    p.add_argument(
+        "--mass-model",
+        choices=MASS_MODELS,
+        default="distributed",
+        help="full plant only: rods with their inertia (default) or the paper's lumped masses",
+    )
+    p.add_argument(
+        "--payload-mass",
+        type=positive_number,
+        default=None,
+        metavar="KG",
+        help="scenario 2's payload mass [kg] (default 1, a 6 cm cube under the platform)",
+    )
+    g = p.add_argument_group("controller options (an option the controller lacks is an error)")
+    g.add_argument("--kp", type=finite, default=None, help="proportional gain [N m/rad]")
+    g.add_argument("--kd", type=finite, default=None, help="derivative gain [N m s/rad]")
+    g.add_argument(
+        "--order", type=count, default=None, metavar="K", help="pd-bsnn: B-spline order 1-4"
+    )
+    g.add_argument(
+        "--training",
+        choices=controllers.TRAINING_RULES,
+        default=None,
+        help="pd-bsnn: the training signal of Eq. 16: the tracking error (scaled by Kp) or "
+        "the PD torque (feedback-error learning)",
+    )
+    g.add_argument("--gamma", type=finite, default=None, help="pd-bsnn: learning rate, 0-2")
+    g.add_argument(
+        "--input-scale",
+        type=finite,
+        default=None,
+        metavar="X",
+        help="pd-bsnn: network input = X * e, e in [rad] [1/rad]",
+    )
+    g.add_argument(
+        "--option",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="any other keyword of the controller's class (VALUE read as JSON, else as text); "
+        "repeatable",
+    )
+    p.add_argument("--out", type=Path, default=None, metavar="DIR", help="write the run files here")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return _run_simulate
+
+
+def _controller_options(args: argparse.Namespace) -> dict[str, object]:
+    opts: dict[str, object] = {}
+    for name in ("kp", "kd", "order", "training", "gamma", "input_scale"):
+        value = getattr(args, name)
+        if value is not None:
+            opts[name] = value
+    for item in args.option:
+        key, sep, raw = item.partition("=")
+        if not sep or not key.strip():
+            raise InvalidParameterError("--option", item, "NAME=VALUE")
+        try:
+            opts[key.strip()] = json.loads(raw)
+        except (ValueError, RecursionError):  # not JSON (or too deep, or too many digits)
+            opts[key.strip()] = raw
+    return opts
+
+
+class _Progress:
+    """A tqdm bar on stderr, made at the first report (after the set-up)."""
+
+    def __init__(self) -> None:
+        self.bar: Any = None
+        self.done = 0
+
+    def __call__(self, done: int, total: int) -> None:
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=total, unit="step", unit_scale=True, file=sys.stderr, dynamic_ncols=True
+            )
+        self.bar.update(done - self.done)
+        self.done = done
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def _run_simulate(args: argparse.Namespace) -> int:
+    from ..dynamics.plant import Payload
+    from ..sim.runner import simulate
+    from ..sim.scenarios import SCENARIO_2_PAYLOAD, get_scenario
+
+    scenario = get_scenario(args.scenario)
+    if args.payload_mass is not None:
+        if args.scenario != 2:
+            raise InvalidParameterError("--payload-mass", args.payload_mass, "needs --scenario 2")
+        # The same 6 cm cube hanging under the platform, with another mass.
+        payload = Payload.box(args.payload_mass, (0.06, 0.06, 0.06), SCENARIO_2_PAYLOAD.com)
+        scenario = scenario.with_payload(payload)
+    options = _controller_options(args)
+    if args.out is not None:
+        output_folder("--out", args.out)
+    traj, source = cycle(args.trajectory)
+    dt = check_run(traj, args.control_rate, args.duration, source)
+    progress = _Progress()
+    try:
+        res = simulate(
+            args.controller,
+            args.plant,
+            scenario,
+            traj,
+            control_dt=dt,
+            plant_dt=args.plant_dt,
+            integrator=args.integrator,
+            mass_model=args.mass_model,
+            duration=args.duration,
+            controller_options=options,
+            progress=None if args.no_progress else progress,
+        )
+    finally:
+        progress.close()
+    if not res.complete:  # a diverged run raises; a partial result is never a success
+        print(f"delta-pin simulate: error: the run is incomplete: {res.failure}", file=sys.stderr)
+        return 1
+    if args.json:
+        print(res.to_json())
+    else:
+        print(res.summary())
+    if args.out is not None:
+        for path in res.save(args.out).values():
+            print(f"wrote {path}", file=sys.stderr if args.json else sys.stdout)
+    return 0
