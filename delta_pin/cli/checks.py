@@ -13,13 +13,16 @@ from ..trajectory.cycle import CartesianTrajectory
 __all__ = ["check_run", "cycle"]
 
 
-def check_run(traj: CartesianTrajectory, rate: float, duration: float | None, source: str) -> float:
-    """The control period [s] of ``--control-rate`` ``rate`` [Hz] if a run of ``traj``
-    (``source`` names it: ``--trajectory FILE`` or the default cycle) for ``duration`` [s]
+def check_run(
+    traj: CartesianTrajectory, rate: float, duration: float | None, path: Path | None
+) -> float:
+    """The control period [s] of ``--control-rate`` ``rate`` [Hz] if a run of ``traj`` (the
+    cycle of ``--trajectory`` ``path``, ``None`` for the default one) for ``duration`` [s]
     can be done: every segment at least :data:`MIN_PERIODS_PER_SEGMENT` periods, the run as
     many, its size within the memory limit. Errors name the option and what would do."""
     n = MIN_PERIODS_PER_SEGMENT
     dt = 1.0 / rate
+    source = "the default cycle" if path is None else str(path)
     seg = shortest_segment(traj)
     if seg.duration < n * dt * (1.0 - 1e-9):
         raise InvalidParameterError(
@@ -33,22 +36,27 @@ def check_run(traj: CartesianTrajectory, rate: float, duration: float | None, so
         raise InvalidParameterError(
             "--duration",
             duration,
-            f"a run must last at least {n} control periods: at --control-rate {rate:g}, "
+            f"a run must last at least {n} control periods: at --control-rate {rate:g} Hz, "
             f"--duration >= {n * dt:g} s",
         )
     try:
         run_periods(traj, dt, duration)
     except SizeLimitError as exc:
-        name, what = ("--duration", duration) if duration is not None else ("--trajectory", source)
         detail = f"at --control-rate {rate:g} Hz"
-        raise SizeLimitError(name, what, exc.count, exc.nbytes, exc.limit, detail) from None
+        if duration is not None:
+            name, value = "--duration", duration
+        elif path is not None:
+            name, value = "--trajectory", str(path)
+            detail = f"a cycle of {traj.duration:g} s {detail}"
+        else:
+            name, value = "--control-rate", rate
+            detail = f"over the default cycle's {traj.duration:g} s"
+        raise SizeLimitError(name, value, exc.count, exc.nbytes, exc.limit, detail) from None
     return dt
 
 
-def cycle(path: Path | None) -> tuple[CartesianTrajectory, str]:
-    """The cycle of ``--trajectory`` (``None``: the default one) and how messages name it."""
+def cycle(path: Path | None) -> CartesianTrajectory:
+    """The cycle of ``--trajectory`` (``None``: the default one)."""
     from ..trajectory import default_cycle, load_cycle
 
-    if path is None:
-        return default_cycle(), "the default cycle"
-    return load_cycle(path), f"--trajectory {path}"
+    return default_cycle() if path is None else load_cycle(path)

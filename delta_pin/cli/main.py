@@ -128,6 +128,7 @@ def _main(argv: Sequence[str] | None) -> int:
             args = parser.parse_args(argv)
         except SystemExit as stop:
             if stop.code in (0, None):  # --help, --version: argparse's own exit
+                sys.stdout.flush()  # a closed stdout shows here (BrokenPipeError, below)
                 raise
             return stop.code if isinstance(stop.code, int) else EXIT_USAGE
         trace = trace or bool(getattr(args, "traceback", False))

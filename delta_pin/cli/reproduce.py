@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from ..dynamics.registry import PAPER_PLANTS, PLANTS
@@ -111,8 +112,8 @@ def _run_reproduce(args: argparse.Namespace) -> int:
             valid = f"one of {list(controllers.CONTROLLER_NAMES)}"
             raise InvalidParameterError("--controllers", name, valid)
     output_folder("--out", args.out)
-    traj, source = cycle(args.trajectory)
-    dt = check_run(traj, args.control_rate, None, source)
+    traj = cycle(args.trajectory)
+    dt = check_run(traj, args.control_rate, None, args.trajectory)
     plants = ["simplified"] if args.quick else args.plants
     rep = reproduce(
         args.out,
@@ -137,5 +138,11 @@ def _run_reproduce(args: argparse.Namespace) -> int:
             trajectory=traj if args.trajectory is not None else None,
         )
     if args.check and not rep.passed:
+        failed = sum(not c.passed for c in rep.checks.get("simplified", []))
+        print(
+            f"delta-pin reproduce: error: {failed} acceptance check(s) on the simplified plant "
+            "failed (the [FAIL] lines above); the results are written",
+            file=sys.stderr,
+        )
         return 3
     return 0

@@ -196,8 +196,8 @@ def _run_simulate(args: argparse.Namespace) -> int:
     options = _controller_options(args)
     if args.out is not None:
         output_folder("--out", args.out)
-    traj, source = cycle(args.trajectory)
-    dt = check_run(traj, args.control_rate, args.duration, source)
+    traj = cycle(args.trajectory)
+    dt = check_run(traj, args.control_rate, args.duration, args.trajectory)
     progress = _Progress()
     try:
         res = simulate(

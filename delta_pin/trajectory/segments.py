@@ -55,7 +55,8 @@ class CycleFormatError(TrajectoryError):
             where.append(self.path)
         loc = "" if segment is None else f"segments[{segment}]"
         if field is not None:
-            loc = f"{loc}.{field}" if loc else field
+            label = field if field.isidentifier() else shown(field)  # a key of a file: any text
+            loc = f"{loc}.{label}" if loc else label
         if loc:
             where.append(loc)
         prefix = ": ".join(where)
