@@ -43,6 +43,7 @@ def check_run(
         run_periods(traj, dt, duration)
     except SizeLimitError as exc:
         detail = f"at --control-rate {rate:g} Hz"
+        value: object
         if duration is not None:
             name, value = "--duration", duration
         elif path is not None:
