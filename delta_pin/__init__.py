@@ -20,6 +20,7 @@ from .errors import (
     RunFileError,
     SimulationDivergedError,
     SingularityError,
+    SizeLimitError,
     TrajectoryError,
     UnreachablePoseError,
     ViewerError,
@@ -109,5 +110,6 @@ __all__ = [
     "UnreachablePoseError",
     "ViewerError",
     "RunFileError",
+    "SizeLimitError",
     "WorkspaceViolationError",
 ]
