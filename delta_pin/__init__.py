@@ -20,6 +20,7 @@ from .errors import (
     RunFileError,
     SimulationDivergedError,
     SingularityError,
+    SizeLimitError,
     TrajectoryError,
     UnreachablePoseError,
     ViewerError,
@@ -113,5 +114,6 @@ __all__ = [
     "UnreachablePoseError",
     "ViewerError",
     "RunFileError",
+    "SizeLimitError",
     "WorkspaceViolationError",
 ]

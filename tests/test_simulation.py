@@ -362,12 +362,12 @@ def test_save_writes_json_csv_npz(tmp_path: Path) -> None:
     data = json.loads(paths["json"].read_text())
     assert data["metrics"]["rmse_joint_deg"] == pytest.approx(res.metrics.rmse_joint_deg)
     assert data["scenario"]["payload"]["mass_kg"] == 1.0
-    assert data["config"]["control_rate_hz"] == pytest.approx(1000.0)
+    assert data["config"]["control_rate_Hz"] == pytest.approx(1000.0)
     header = paths["csv"].read_text().splitlines()[0].split(",")
     table = np.loadtxt(paths["csv"], delimiter=",", skiprows=1)
     assert table.shape == (len(res), len(header))
-    assert header[:2] == ["t_s", "payload"] and "compensation1_Nm" in header
-    assert np.allclose(table[:, header.index("tau2_Nm")], res.tau[:, 1], rtol=1e-9, atol=1e-12)
+    assert header[:2] == ["t_s", "payload"] and "compensation1_N_m" in header
+    assert np.allclose(table[:, header.index("tau2_N_m")], res.tau[:, 1], rtol=1e-9, atol=1e-12)
     with np.load(paths["npz"]) as npz:
         assert {"t", "q", "x_desired", "x", "payload", "payload_mass"} <= set(npz.files)
         assert npz["q"].shape == (len(npz["t"]), 21)
@@ -451,7 +451,7 @@ def test_cli_simulate_summary_and_errors(capsys: pytest.CaptureFixture[str]) -> 
     assert "RMSE_C" in out and "RMSE_J" in out and "end of rest" in out
     assert main(["simulate", "--controller", "pd", "--order", "2", "--no-progress"]) == 1
     assert "order" in capsys.readouterr().err
-    assert main(["simulate", "--control-rate", "0", "--no-progress"]) == 1
+    assert main(["simulate", "--control-rate", "0", "--no-progress"]) == 2  # a usage error
     assert main(["simulate", "--payload-mass", "2", "--no-progress"]) == 1  # needs scenario 2
     assert main(["simulate", "--plant-dt", "0.0003", "--no-progress"]) == 1
     assert "whole multiple" in capsys.readouterr().err

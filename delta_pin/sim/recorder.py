@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..dynamics.plant import FullPlant, Plant, SimplifiedPlant
+from ..dynamics import FullPlant, Plant, SimplifiedPlant
 from ..robot import kinematics as kin
 from ..robot.parameters import DeltaParameters
 from ..trajectory.cycle import CartesianTrajectory, SampledReference

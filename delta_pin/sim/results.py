@@ -7,7 +7,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,13 +14,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import InvalidParameterError
+from ..errors import ModelFileError
 from ..files import write_text_atomic
 from ..robot.model import DeltaModel
 from ..robot.parameters import DeltaParameters
 from ..trajectory.cycle import CartesianTrajectory
 from ..typing import Array
-from ..validation import positive_int
+from ..validation import output_folder, positive_int
 from .jsonfile import json_ready, write_json
 from .metrics import Metrics, compute_metrics
 from .record import RunRecord
@@ -184,16 +183,16 @@ class RunResult:
 
         add([f"q{i}_rad" for i in joints], self.q_true)
         add([f"q{i}_measured_rad" for i in joints], self.q)
-        add([f"dq{i}_rad_s" for i in joints], self.dq)
+        add([f"dq{i}_rad_per_s" for i in joints], self.dq)
         add([f"q{i}_desired_rad" for i in joints], self.q_desired)
-        add([f"dq{i}_desired_rad_s" for i in joints], self.dq_desired)
+        add([f"dq{i}_desired_rad_per_s" for i in joints], self.dq_desired)
         add([f"e_q{i}_rad" for i in joints], self.e_q)
         add([f"{a}_m" for a in axes], self.x)
         add([f"{a}_desired_m" for a in axes], self.x_desired)
         add([f"e_{a}_m" for a in axes], self.e_x)
-        add([f"tau{i}_Nm" for i in joints], self.tau)
+        add([f"tau{i}_N_m" for i in joints], self.tau)
         for key, arr in self.terms.items():
-            add([f"{key}{i}_Nm" for i in joints], arr)
+            add([f"{key}{i}_N_m" for i in joints], arr)
         header = [h for names, _ in blocks for h in names]
         return header, np.hstack([arr for _, arr in blocks])
 
@@ -239,10 +238,11 @@ class RunResult:
     ) -> dict[str, Path]:
         """Write ``<name>.json``, ``<name>.csv`` and ``<name>.npz`` into ``folder``
         (created if needed), each atomically. Returns {"json": path, ...}."""
-        out_dir = Path(folder)
-        if out_dir.exists() and not out_dir.is_dir():
-            raise InvalidParameterError("folder", str(folder), "a folder (this is a file)")
-        out_dir.mkdir(parents=True, exist_ok=True)
+        out_dir = output_folder("folder", folder)
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ModelFileError(out_dir, f"cannot create the folder: {exc.strerror}") from exc
         paths: dict[str, Path] = {}
         if csv_file:
             paths["csv"] = self.write_csv(out_dir / f"{self.name}.csv")
@@ -265,7 +265,6 @@ class RunResult:
         ]
         if m.torque_rms is not None:
             lines.append("  torque RMS " + " ".join(f"{v:.4f}" for v in m.torque_rms) + " N m")
-        t_last = float(self.t[-1]) if len(self) else -math.inf
         for r in m.steady_state:
             loaded = ", payload" if r.payload and self.scenario.carries else ""
             where = f"  end of rest {r.name or r.index} ({r.duration:g} s{loaded}): "
@@ -278,10 +277,10 @@ class RunResult:
         settle = []
         for s in m.settling:
             label = s.name or str(s.index)
-            if math.isfinite(s.settling_time):
+            if s.status == "settled":
                 settle.append(f"{label} {s.settling_time:.3f}")
             else:
-                settle.append(f"{label} {'not reached' if s.t_end > t_last else 'never'}")
+                settle.append(f"{label} {s.status.replace('_', ' ')}")
         if settle:
             lines.append(
                 f"  settling time to {m.settling[0].band * 1e3:g} mm [s]: " + ", ".join(settle)
