@@ -23,7 +23,7 @@ LONG_REST = 3.0
 @dataclass(frozen=True)
 class Check:
     """One acceptance criterion: what, on which plant and scenario, our value, the
-    bound and whether it holds."""
+    bound and whether it holds; ``unit``: the value's ("%", or "1" for a ratio)."""
 
     name: str
     plant: str
@@ -31,6 +31,19 @@ class Check:
     value: float
     bound: str
     passed: bool
+    unit: str = "1"
+
+    def to_dict(self) -> dict[str, object]:
+        """The check as ``results.json`` holds it (the value's unit beside it)."""
+        return {
+            "name": self.name,
+            "plant": self.plant,
+            "scenario": self.scenario,
+            "value": self.value,
+            "unit": self.unit,
+            "bound": self.bound,
+            "passed": self.passed,
+        }
 
     def line(self) -> str:
         mark = "PASS" if self.passed else "FAIL"
@@ -74,6 +87,7 @@ def acceptance_checks(results: Mapping[Key, RunResult], plant: str) -> list[Chec
                     imp[key],
                     f">= {need:g} %",
                     imp[key] >= need,
+                    "%",
                 )
             )
         for a, b in zip(pd.metrics.steady_state, bs.metrics.steady_state, strict=True):

@@ -4,7 +4,14 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["PaperRow", "PAPER_TABLES", "TABLE_NAMES", "CONTROLLER_LABELS", "label"]
+__all__ = [
+    "PaperRow",
+    "paper_row_dict",
+    "PAPER_TABLES",
+    "TABLE_NAMES",
+    "CONTROLLER_LABELS",
+    "label",
+]
 
 
 @dataclass(frozen=True)
@@ -44,3 +51,13 @@ CONTROLLER_LABELS: dict[str, str] = {
 def label(controller: str) -> str:
     """The display name of a controller (its name when it has none)."""
     return CONTROLLER_LABELS.get(controller, controller)
+
+
+def paper_row_dict(row: PaperRow) -> dict[str, float]:
+    """A row of the paper's tables as ``results.json`` holds it: each name says its unit."""
+    return {
+        "rmse_c_cm": row.rmse_c_cm,
+        "improvement_c_percent": row.improvement_c,
+        "rmse_j_deg": row.rmse_j_deg,
+        "improvement_j_percent": row.improvement_j,
+    }

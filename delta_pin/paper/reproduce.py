@@ -13,8 +13,10 @@ the end of every rest and the acceptance checks, and writes into an output folde
     fig4_trajectory.png, fig5_3d.png
     fig6_errors_scenario1_<plant>.png, fig7_torques_scenario1_<plant>.png
     fig8_errors_scenario2_<plant>.png, fig9_torques_scenario2_<plant>.png
+    manifest.json       written last: every file's size and SHA-256, "complete": true
 
-Every file is written to a temporary name and renamed.
+The folder is built in a staging folder beside it and swapped in whole
+(:func:`delta_pin.files.staged_folder`). The runs and figures run on a process pool.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import platform as _platform
 import sys
 import time
 from collections.abc import Mapping, Sequence
+from concurrent.futures import Future, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any
@@ -32,18 +35,21 @@ from typing import IO, Any
 from ..dynamics.registry import PAPER_PLANTS as PLANT_KINDS
 from ..dynamics.registry import default_plant_dt
 from ..errors import InvalidParameterError
-from ..files import atomic_write
+from ..files import MANIFEST, staged_folder, write_text_atomic
 from ..robot.parameters import DeltaParameters
 from ..sim.jsonfile import write_json
 from ..sim.results import RunResult, run_name
 from ..sim.runner import DEFAULT_CONTROL_DT
 from ..sim.scenarios import get_scenario
-from ..trajectory.cycle import CartesianTrajectory, default_cycle
+from ..trajectory.cycle import CartesianTrajectory, SampledReference, default_cycle
 from ..validation import choices
-from .checks import Check, acceptance_checks
-from .data import PAPER_TABLES, TABLE_NAMES
-from .running import Progress, output_folder, run_case, versions
-from .tables import Key, format_rest_table, format_table, rest_rows, table_rows
+from .checks import Check
+from .data import PAPER_TABLES, paper_row_dict
+from .jobs import RunDone, figure_job, group_figures, run_job
+from .parallel import job_pool, raise_if_diverged, resolve_workers
+from .report import report
+from .running import Progress, check_control_dt, output_folder, versions
+from .tables import Key
 
 __all__ = ["Reproduction", "reproduce"]
 
@@ -77,23 +83,6 @@ class Reproduction:
         return all(c.passed for c in self.checks.get("simplified", []))
 
 
-def _export_html(res: RunResult, path: Path) -> Path:
-    """The run as an offline Meshcat animation (30 frames per second)."""
-    from ..view import export_html
-
-    arrays = res.replay_arrays()
-    return export_html(
-        path,
-        arrays["t"],
-        arrays["q"],
-        arrays["x_desired"],
-        arrays["x"],
-        arrays["payload"],
-        30.0,
-        payload_mass=float(arrays["payload_mass"]) if "payload_mass" in arrays else None,
-    )
-
-
 def reproduce(
     out_dir: str | Path,
     plants: Sequence[str] = PLANT_KINDS,
@@ -109,11 +98,14 @@ def reproduce(
     params: DeltaParameters | None = None,
     controller_options: Mapping[str, Mapping[str, Any]] | None = None,
     stream: IO[str] | None = None,
+    workers: int | None = None,
 ) -> Reproduction:
     """Run the paper's comparison and write tables, results and figures.
 
     Args:
-        out_dir: output folder (created; existing files of the same names are replaced).
+        out_dir: output folder. It is built in a staging folder beside it and swapped in
+            whole, with ``manifest.json`` written last (:func:`delta_pin.files.read_manifest`):
+            an interrupted or diverging run leaves the folder as it was.
         plants: among "simplified" (the paper's model) and "full".
         scenarios: among 1 (no payload) and 2 (1 kg from pick to place).
         controllers: names of :func:`controllers.make_controller`; improvements
@@ -128,14 +120,18 @@ def reproduce(
         params: the robot (default: the paper's).
         controller_options: per controller name, keyword arguments of its class.
         stream: where the report is printed (default stdout; ``None`` there).
+        workers: processes that run the cases and draw the figures (default: the CPUs
+            this process may use; 1: all in this process). The results do not depend on it.
 
     Returns:
         A :class:`Reproduction`.
 
     Raises:
-        InvalidParameterError: unknown plant, scenario or controller.
-        SimulationDivergedError: a run diverged (its ``partial`` result attached;
-            the runs finished before it are saved).
+        InvalidParameterError: unknown plant, scenario or controller, a bad ``workers``,
+            or a ``control_dt`` that cannot resolve the cycle (before anything is written).
+        ModelFileError: a file stands where ``out_dir`` is to be.
+        SimulationDivergedError: a run diverged (its ``partial`` result attached); the
+            folder is left as it was.
     """
     import controllers as ctl
 
@@ -148,150 +144,157 @@ def reproduce(
     ctrl_list = choices(
         "controllers", [str(c).strip().lower() for c in controllers], ctl.CONTROLLER_NAMES
     )
+    n_workers = resolve_workers(workers)
     out = output_folder(out_dir)
-    runs_dir = out / "runs"
-    runs_dir.mkdir(parents=True, exist_ok=True)
     traj = default_cycle(params) if trajectory is None else trajectory
+    control_dt = check_control_dt(traj, control_dt)
     ref = traj.precompute(control_dt)
     opts = dict(controller_options or {})
     stream = sys.stdout if stream is None else stream
+    config = {
+        "plants": plant_list,
+        "scenarios": scen_list,
+        "controllers": ctrl_list,
+        "control_dt_s": control_dt,
+        "control_rate_Hz": 1.0 / control_dt,
+        "plant_dt_s": default_plant_dt(control_dt),
+        "mass_model": mass_model,
+        "controller_options": opts,
+        "cycle": traj.to_dict(),
+        "scenario_definitions": {str(s): get_scenario(s).to_dict() for s in scen_list},
+    }
+    created = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    about = {"job": "reproduce", "created_utc": created, "versions": versions()}
 
     cases = [(p, s, c) for p in plant_list for s in scen_list for c in ctrl_list]
-    bar = Progress(len(cases) * len(ref), progress)
-    results: dict[Key, RunResult] = {}
-    files: list[Path] = []
-    run_times: dict[str, float] = {}
-    try:
-        for p, s, c in cases:
-            name = run_name(p, s, c)
-            t0 = time.perf_counter()
-            res = run_case(
-                p, c, get_scenario(s), traj, ref, control_dt, mass_model, params,
-                opts.get(c), bar.start(name), name,
-            )  # fmt: skip
-            results[(p, s, c)] = res
-            files.extend(res.save(runs_dir).values())
-            if html:
-                files.append(_export_html(res, runs_dir / f"{name}.html"))
-            run_times[name] = time.perf_counter() - t0
-    finally:
-        bar.close()
-
-    # Report.
-    text_parts: list[str] = []
-    md_parts: list[str] = [
-        "# Reproduction of Escorcia-Hernandez et al. (CoDIT 2019), Tables IV-V\n",
-        f"Cycle: {traj.name or 'custom'} ({traj.duration:g} s), control at "
-        f"{1.0 / control_dt:g} Hz; full plant mass model: {mass_model}. "
-        "RMSE_C: Eq. 19 [cm]; RMSE_J: Eq. 20 over the three joints [deg]; improvement "
-        "over PD [%]. Steady-state errors: mean norm over the last 50 ms of each rest.\n",
-    ]
-    tables: dict[str, dict[str, Any]] = {}
-    rests: dict[str, dict[str, Any]] = {}
-    checks: dict[str, list[Check]] = {}
-    for p in plant_list:
-        tables[p], rests[p] = {}, {}
-        for s in scen_list:
-            sc = get_scenario(s)
-            title = f"{TABLE_NAMES.get(s, f'Scenario {s}')}: scenario {s} ({sc.name}), {p} plant"
-            rows = table_rows(results, p, s, ctrl_list)
-            tables[p][str(s)] = rows
-            text_parts.append(format_table(rows, title))
-            md_parts.append(format_table(rows, title, markdown=True))
-            rrows = rest_rows(results, p, s, ctrl_list)
-            rests[p][str(s)] = rrows
-            rtitle = f"Steady-state error at the end of each rest: scenario {s}, {p} plant"
-            text_parts.append(format_rest_table(rrows, rtitle, ctrl_list))
-            md_parts.append(format_rest_table(rrows, rtitle, ctrl_list, markdown=True))
-        checks[p] = acceptance_checks(results, p)
-    for p, cks in checks.items():
-        if not cks:
-            continue
-        kind = "binding" if p == "simplified" else "reported"
-        text_parts.append(
-            f"Acceptance checks, {p} plant ({kind}):\n" + "\n".join(c.line() for c in cks) + "\n"
+    with staged_folder(out, about) as stage:
+        done = _run_all(
+            stage, cases, traj, ref, control_dt, mass_model, params, opts, html, figures,
+            n_workers, progress,
+        )  # fmt: skip
+        results = done.results
+        text_parts, markdown, tables, rests, checks = report(
+            results, traj, control_dt, mass_model, plant_list, scen_list, ctrl_list
         )
-        md_parts.append(
-            f"**Acceptance checks, {p} plant ({kind})**\n\n"
-            + "\n".join(f"- {c.line()}" for c in cks)
-            + "\n"
-        )
-
-    # Figures.
-    t_fig = time.perf_counter()
-    if figures:
-        files.extend(_write_figures(out, traj, results, plant_list, scen_list, ctrl_list))
-    fig_time = time.perf_counter() - t_fig
-
-    markdown = "\n".join(md_parts)
-    with atomic_write(out / "tables.md") as fh:
-        fh.write(markdown)
-    files.append(out / "tables.md")
-    wall = time.perf_counter() - t_start
-    summary = {
-        "paper": "Escorcia-Hernandez et al., CoDIT 2019: PD vs PD + B-spline neural network",
-        "created_utc": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds"),
-        "versions": versions(),
-        "machine": {"platform": _platform.platform(), "cpu_count": os.cpu_count()},
-        "config": {
-            "plants": plant_list,
-            "scenarios": scen_list,
-            "controllers": ctrl_list,
-            "control_dt_s": control_dt,
-            "plant_dt_s": default_plant_dt(control_dt),
-            "mass_model": mass_model,
-            "controller_options": opts,
-            "cycle": traj.to_dict(),
-            "scenario_definitions": {str(s): get_scenario(s).to_dict() for s in scen_list},
-        },
-        "paper_tables": {
-            str(s): {c: row.__dict__ for c, row in rows.items()} for s, rows in PAPER_TABLES.items()
-        },
-        "tables": tables,
-        "rest_errors": rests,
-        "acceptance": {p: [c.__dict__ for c in cks] for p, cks in checks.items()},
-        "runs": {res.name: res.to_dict() for res in results.values()},
-        "wall_time_s": {"total": wall, "figures": fig_time, "runs": run_times},
-    }
-    files.append(write_json(out / "results.json", summary))
+        files = [*done.files, write_text_atomic(stage / "tables.md", markdown)]
+        wall = time.perf_counter() - t_start
+        summary = {
+            "paper": "Escorcia-Hernandez et al., CoDIT 2019: PD vs PD + B-spline neural network",
+            "created_utc": created,
+            "versions": about["versions"],
+            "machine": {
+                "platform": _platform.platform(),
+                "cpu_count": os.cpu_count(),
+                "workers": n_workers,
+            },
+            "config": config,
+            "paper_tables": {
+                str(s): {c: paper_row_dict(row) for c, row in rows.items()}
+                for s, rows in PAPER_TABLES.items()
+            },
+            "tables": tables,
+            "rest_errors": rests,
+            "acceptance": {p: [c.to_dict() for c in cks] for p, cks in checks.items()},
+            "runs": {res.name: res.to_dict() for res in results.values()},
+            "wall_time_s": {
+                "total": wall,
+                "figures": done.figure_time,
+                "runs": done.run_times,
+            },
+        }
+        files.append(write_json(stage / "results.json", summary))
+    files = [out / f.relative_to(stage) for f in files] + [out / MANIFEST]
     text_parts.append(
-        f"Wrote {len(files)} files to {out}. Total wall time {wall:.1f} s "
-        f"(runs {sum(run_times.values()):.1f} s, figures {fig_time:.1f} s).\n"
+        f"Wrote {len(files)} files to {out}. Total wall time {wall:.1f} s on {n_workers} "
+        f"worker{'s' if n_workers > 1 else ''} (runs {sum(done.run_times.values()):.1f} s, "
+        f"figures {done.figure_time:.1f} s, summed over the jobs).\n"
     )
     text = "\n".join(text_parts)
     print(text, file=stream, end="")
-    return Reproduction(out, results, text, markdown, checks, files, wall, run_times)
+    return Reproduction(out, results, text, markdown, checks, files, wall, done.run_times)
 
 
-def _write_figures(
-    out: Path,
+@dataclass
+class _Done:
+    results: dict[Key, RunResult]
+    files: list[Path]
+    run_times: dict[str, float]
+    figure_time: float
+
+
+def _run_all(
+    stage: Path,
+    cases: Sequence[Key],
     traj: CartesianTrajectory,
-    results: Mapping[Key, RunResult],
-    plants: Sequence[str],
-    scenarios: Sequence[int],
-    controllers: Sequence[str],
-) -> list[Path]:
-    from . import figures as fg
-
-    paths = [
-        fg.save_figure(fg.trajectory_figure(traj), out / "fig4_trajectory.png"),
-        fg.save_figure(fg.path_3d_figure(traj), out / "fig5_3d.png"),
-    ]
-    numbers = {1: (6, 7), 2: (8, 9)}
-    for p in plants:
-        for s in scenarios:
-            runs = {c: results[(p, s, c)] for c in controllers if (p, s, c) in results}
-            if not runs:
-                continue
-            n_err, n_tau = numbers.get(s, (0, 0))
-            pre_e = f"fig{n_err}_" if n_err else ""
-            pre_t = f"fig{n_tau}_" if n_tau else ""
-            paths.append(
-                fg.save_figure(
-                    fg.tracking_error_figure(runs), out / f"{pre_e}errors_scenario{s}_{p}.png"
+    ref: SampledReference,
+    control_dt: float,
+    mass_model: str,
+    params: DeltaParameters | None,
+    opts: Mapping[str, Any],
+    html: bool,
+    figures: bool,
+    workers: int,
+    progress: bool,
+) -> _Done:
+    """Every run and figure on ``workers`` processes, their files in ``stage``. The runs are
+    submitted first (the full plant's, the longest, before the others); a plant and
+    scenario's figures as soon as its runs are back."""
+    runs_dir = stage / "runs"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    bar = Progress(len(cases) * len(ref), progress)
+    serial = workers == 1
+    order = sorted(cases, key=lambda k: k[0] != "full") if not serial else list(cases)
+    results: dict[Key, RunResult] = {}
+    files: list[Path] = []
+    run_times: dict[str, float] = {}
+    figure_time = 0.0
+    try:
+        with job_pool(workers) as pool:
+            runs: list[Future[RunDone]] = []
+            for key in order:
+                name = run_name(*key)
+                runs.append(
+                    pool.submit(
+                        run_job,
+                        key,
+                        traj,
+                        ref,
+                        control_dt,
+                        mass_model,
+                        params,
+                        opts.get(key[2]),
+                        runs_dir,
+                        html,
+                        bar.start(name) if serial else None,
+                    )  # fmt: skip
                 )
-            )
-            paths.append(
-                fg.save_figure(fg.torque_figure(runs), out / f"{pre_t}torques_scenario{s}_{p}.png")
-            )
-    return paths
+                if serial:
+                    bar.finish(name, len(ref))
+            figs: list[Future[tuple[Path, float]]] = []
+            if figures:
+                figs.append(
+                    pool.submit(figure_job, "trajectory", stage / "fig4_trajectory.png", traj)
+                )
+                figs.append(pool.submit(figure_job, "path3d", stage / "fig5_3d.png", traj))
+            for fut in as_completed(runs):
+                key, res, written, seconds = fut.result()
+                results[key] = raise_if_diverged(res)
+                files.extend(written)
+                run_times[run_name(*key)] = seconds
+                if not serial:
+                    bar.finish(run_name(*key), len(ref))
+                p, s, _ = key
+                if figures and all(k in results for k in cases if k[:2] == (p, s)):
+                    group = {c: results[(p, s, c)] for pp, ss, c in cases if (pp, ss) == (p, s)}
+                    for kind, path in group_figures(stage, p, s):
+                        figs.append(pool.submit(figure_job, kind, path, group))
+            for fig in figs:
+                path, seconds = fig.result()
+                files.append(path)
+                figure_time += seconds
+    finally:
+        bar.close()
+    results = {k: results[k] for k in cases}  # the order of the cases, whatever the finish
+    return _Done(
+        results, files, {run_name(*k): run_times[run_name(*k)] for k in cases}, figure_time
+    )

@@ -16,8 +16,16 @@ from ..sim.results import RunResult
 from ..sim.runner import make_model, run_closed_loop
 from ..sim.scenarios import Scenario
 from ..trajectory.cycle import CartesianTrajectory, SampledReference
+from ..validation import positive
 
-__all__ = ["versions", "output_folder", "Progress", "run_case"]
+__all__ = [
+    "versions",
+    "output_folder",
+    "MIN_PERIODS_PER_SEGMENT",
+    "check_control_dt",
+    "Progress",
+    "run_case",
+]
 
 
 def versions() -> dict[str, str]:
@@ -38,12 +46,35 @@ def versions() -> dict[str, str]:
 
 
 def output_folder(value: str | Path) -> Path:
-    """The output folder (created); :class:`InvalidParameterError` if it is a file."""
+    """The output folder as a path (not created: a staged folder takes its place);
+    :class:`InvalidParameterError` if a file stands there."""
     out = Path(value)
     if out.exists() and not out.is_dir():
         raise InvalidParameterError("out_dir", str(value), "a folder (this is a file)")
-    out.mkdir(parents=True, exist_ok=True)
     return out
+
+
+#: The fewest control periods a segment of the cycle may last (the runner's rule).
+MIN_PERIODS_PER_SEGMENT = 10
+
+
+def check_control_dt(trajectory: CartesianTrajectory, control_dt: float) -> float:
+    """``control_dt`` [s] if every segment of ``trajectory`` lasts at least
+    :data:`MIN_PERIODS_PER_SEGMENT` control periods; else :class:`InvalidParameterError`
+    naming the shortest segment and the longest period that would do."""
+    dt = positive("control_dt", control_dt, "s")
+    seg = min(trajectory.timeline, key=lambda s: s.duration)
+    n = MIN_PERIODS_PER_SEGMENT
+    if seg.duration < n * dt * (1.0 - 1e-9):
+        name = f" {seg.name!r}" if seg.name else ""
+        raise InvalidParameterError(
+            "control_dt",
+            control_dt,
+            f"a period [s] that resolves every segment of the cycle (at least {n} each); "
+            f"segments[{seg.index}]{name}, a {seg.kind} of {seg.duration:g} s, gets "
+            f"{seg.duration / dt:.3g}: use control_dt <= {seg.duration / n:g} s",
+        )
+    return dt
 
 
 class Progress:
@@ -57,20 +88,26 @@ class Progress:
             self.bar = tqdm(
                 total=total, unit="step", unit_scale=True, file=sys.stderr, dynamic_ncols=True
             )
-        self._last = 0
+        self._done: dict[str, int] = {}
 
     def start(self, name: str) -> Callable[[int, int], None] | None:
         """The progress callback of the run ``name`` (``None`` without a bar)."""
         if self.bar is None:
             return None
         self.bar.set_description(name)
-        self._last = 0
+        self._done[name] = 0
 
         def update(done: int, total: int) -> None:
-            self.bar.update(done - self._last)
-            self._last = done
+            self.bar.update(done - self._done[name])
+            self._done[name] = done
 
         return update
+
+    def finish(self, name: str, total: int) -> None:
+        """The run ``name`` of ``total`` periods is done (what its callback did not count)."""
+        if self.bar is not None:
+            self.bar.update(total - self._done.get(name, 0))
+            self._done[name] = total
 
     def close(self) -> None:
         if self.bar is not None:

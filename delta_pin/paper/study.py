@@ -120,8 +120,10 @@ def study(
                     rmse_j_deg=m.rmse_joint_deg,
                     max_cartesian_error_cm=m.max_cartesian_error_cm,
                     max_joint_error_deg=max(m.max_joint_error_deg),
-                    torque_rms_nm=max(m.torque_rms or (math.nan,)),
-                    rests={r.name or str(r.index): r.joint_error_deg for r in m.steady_state},
+                    torque_rms_N_m=max(m.torque_rms or (math.nan,)),
+                    rest_errors_deg={
+                        r.name or str(r.index): r.joint_error_deg for r in m.steady_state
+                    },
                 )
                 write_json(runs_dir / f"{name}.json", res.to_dict())
             entry["wall_time_s"] = time.perf_counter() - t0
@@ -141,7 +143,7 @@ def study(
         for s in scen_list:
             group = [e for e in entries if e["plant"] == p and e["scenario"] == s]
             base = next((e for e in group if e["case"] == "PD" and not e["diverged"]), None)
-            rest_names = list(next((e["rests"] for e in group if not e["diverged"]), {}))
+            rest_names = list(next((e["rest_errors_deg"] for e in group if not e["diverged"]), {}))
             head = ["Controller", "RMSE_C (cm)", "impr. C", "RMSE_J (deg)", "impr. J"]
             head += ["max abs e_x (cm)", "max abs e_q (deg)"]
             head += [f"rest '{r}' (deg)" for r in rest_names]
@@ -157,7 +159,7 @@ def study(
                 if base is not None:
                     ic = improvement_percent(base["rmse_c_cm"], e["rmse_c_cm"])
                     ij = improvement_percent(base["rmse_j_deg"], e["rmse_j_deg"])
-                e["improvement_c"], e["improvement_j"] = ic, ij
+                e["improvement_c_percent"], e["improvement_j_percent"] = ic, ij
                 row = [
                     e["case"],
                     cell(e["rmse_c_cm"], ".4f"),
@@ -167,8 +169,8 @@ def study(
                     cell(e["max_cartesian_error_cm"], ".4f"),
                     cell(e["max_joint_error_deg"], ".4f"),
                 ]
-                row += [cell(e["rests"].get(r), ".2e") for r in rest_names]
-                row += [cell(e["torque_rms_nm"], ".3f"), f"{e['wall_time_s']:.1f}"]
+                row += [cell(e["rest_errors_deg"].get(r), ".2e") for r in rest_names]
+                row += [cell(e["torque_rms_N_m"], ".3f"), f"{e['wall_time_s']:.1f}"]
                 body.append(row)
             sc = get_scenario(s)
             lines.append(render(f"Scenario {s} ({sc.name}), {p} plant", head, body, True))

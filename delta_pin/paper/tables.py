@@ -8,7 +8,7 @@ from typing import Any
 
 from ..sim.metrics import improvement_percent
 from ..sim.results import RunResult
-from .data import PAPER_TABLES, label
+from .data import PAPER_TABLES, label, paper_row_dict
 
 __all__ = ["Key", "table_rows", "rest_rows", "format_table", "format_rest_table", "render", "cell"]
 
@@ -19,8 +19,9 @@ def table_rows(
     results: Mapping[Key, RunResult], plant: str, scenario: int, controllers: Sequence[str]
 ) -> list[dict[str, Any]]:
     """The rows of Table IV / V for one plant: per controller, RMSE_C [cm],
-    RMSE_J [deg], their improvements over PD [%] (``None`` without a PD run) and
-    the paper's values (``None`` where the paper has none)."""
+    RMSE_J [deg], their improvements over PD [%] (``None`` without a PD run), the
+    maxima, the torque RMS per motor [N m] and the paper's values (``None`` where the
+    paper has none); each key ends in its unit."""
     base = results.get((plant, scenario, "pd"))
     rows: list[dict[str, Any]] = []
     for ctrl in controllers:
@@ -38,13 +39,13 @@ def table_rows(
                 "controller": ctrl,
                 "label": label(ctrl),
                 "rmse_c_cm": m.rmse_cartesian_cm,
-                "improvement_c": imp_c,
+                "improvement_c_percent": imp_c,
                 "rmse_j_deg": m.rmse_joint_deg,
-                "improvement_j": imp_j,
-                "paper": None if paper is None else paper.__dict__.copy(),
+                "improvement_j_percent": imp_j,
+                "paper": None if paper is None else paper_row_dict(paper),
                 "max_cartesian_error_cm": m.max_cartesian_error_cm,
                 "max_joint_error_deg": max(m.max_joint_error_deg),
-                "torque_rms_nm": None if m.torque_rms is None else list(m.torque_rms),
+                "torque_rms_N_m": None if m.torque_rms is None else list(m.torque_rms),
             }
         )
     return rows
@@ -78,12 +79,14 @@ def format_table(rows: Sequence[Mapping[str, Any]], title: str, markdown: bool =
                 r["label"],
                 cell(r["rmse_c_cm"], ".4f"),
                 cell(p.get("rmse_c_cm"), ".4f"),
-                cell(r["improvement_c"], ".2f") + (" %" if r["improvement_c"] is not None else ""),
-                cell(p.get("improvement_c"), ".2f") + (" %" if p else ""),
+                cell(r["improvement_c_percent"], ".2f")
+                + (" %" if r["improvement_c_percent"] is not None else ""),
+                cell(p.get("improvement_c_percent"), ".2f") + (" %" if p else ""),
                 cell(r["rmse_j_deg"], ".4f"),
                 cell(p.get("rmse_j_deg"), ".4f"),
-                cell(r["improvement_j"], ".2f") + (" %" if r["improvement_j"] is not None else ""),
-                cell(p.get("improvement_j"), ".2f") + (" %" if p else ""),
+                cell(r["improvement_j_percent"], ".2f")
+                + (" %" if r["improvement_j_percent"] is not None else ""),
+                cell(p.get("improvement_j_percent"), ".2f") + (" %" if p else ""),
             ]
         )
     return render(title, head, body, markdown)
