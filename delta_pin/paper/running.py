@@ -3,7 +3,9 @@ the versions recorded with the results."""
 
 from __future__ import annotations
 
+import os
 import platform as _platform
+import shutil
 import sys
 from collections.abc import Callable, Mapping
 from pathlib import Path
@@ -11,6 +13,7 @@ from typing import Any
 
 from ..dynamics.registry import default_plant_dt, make_plant
 from ..errors import InvalidParameterError
+from ..files import MANIFEST
 from ..robot.parameters import DeltaParameters
 from ..sim.results import RunResult
 from ..sim.runner import make_model, run_closed_loop
@@ -21,6 +24,7 @@ from ..validation import positive
 __all__ = [
     "versions",
     "output_folder",
+    "carry_over",
     "MIN_PERIODS_PER_SEGMENT",
     "check_control_dt",
     "Progress",
@@ -52,6 +56,28 @@ def output_folder(value: str | Path) -> Path:
     if out.exists() and not out.is_dir():
         raise InvalidParameterError("out_dir", str(value), "a folder (this is a file)")
     return out
+
+
+def carry_over(old: Path, stage: Path, replaced: tuple[str, ...]) -> list[Path]:
+    """Put the files of the folder ``old`` (if any) into ``stage``, except its manifest and
+    the top-level entries named in ``replaced``: hard links where the filesystem allows,
+    else copies. Returns the files put into ``stage``."""
+    if not old.is_dir():
+        return []
+    skip = {MANIFEST, *replaced}
+    kept: list[Path] = []
+    for src in sorted(old.rglob("*")):
+        rel = src.relative_to(old)
+        if rel.parts[0] in skip or not src.is_file() or src.name.startswith("."):
+            continue
+        dst = stage / rel
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            os.link(src, dst)
+        except OSError:
+            shutil.copy2(src, dst)
+        kept.append(dst)
+    return kept
 
 
 #: The fewest control periods a segment of the cycle may last (the runner's rule).
