@@ -17,6 +17,7 @@ import pytest
 
 from delta_pin.cli import main
 from delta_pin.errors import InvalidParameterError
+from delta_pin.files import read_manifest
 from delta_pin.paper.data import PAPER_TABLES
 from delta_pin.paper.reproduce import Reproduction, reproduce
 from delta_pin.paper.study import STUDY_CASES, StudyCase, study
@@ -112,7 +113,7 @@ def test_files_are_written(rep: Reproduction) -> None:
     assert data["wall_time_s"]["total"] > 0
     rows = data["tables"]["simplified"]["1"]
     assert [r["controller"] for r in rows] == ["pd", "pd-bsnn"]
-    assert rows[1]["paper"]["improvement_j"] == 77.61
+    assert rows[1]["paper"]["improvement_j_percent"] == 77.61
     for name in data["runs"]:
         for ext in ("json", "csv", "npz"):
             assert (out / "runs" / f"{name}.{ext}").is_file()
@@ -128,6 +129,10 @@ def test_files_are_written(rep: Reproduction) -> None:
         assert path.read_bytes()[:8] == PNG and path.stat().st_size > 10_000, fig
     leftovers = [p for p in out.rglob(".*") if p.is_file()]
     assert leftovers == []
+    listed = set(read_manifest(out)["files"])  # complete: every file listed, hashes hold
+    assert listed == {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()} - {
+        "manifest.json"
+    }
 
 
 def test_bad_choices_raise_before_running(tmp_path: Path) -> None:

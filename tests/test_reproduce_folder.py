@@ -205,8 +205,8 @@ def test_a_signal_at_any_moment_leaves_a_complete_folder(tmp_path: Path) -> None
             seen.add("finished")
             assert read_manifest(out)["job"] == "reproduce"
         else:
-            assert b"KeyboardInterrupt" in stderr or b"signal" in stderr, stderr[-500:]
-            seen.add("interrupted")
+            # before sigterm_as_interrupt is in place (still importing) SIGTERM just kills
+            seen.add("interrupted in the job" if b"KeyboardInterrupt" in stderr else "killed")
             if before is None:
                 assert not out.exists()
             else:
@@ -214,4 +214,4 @@ def test_a_signal_at_any_moment_leaves_a_complete_folder(tmp_path: Path) -> None
         if not out.exists():  # build the old folder the next rounds start from
             proc = _child(out, figures=False)
             assert proc.wait(timeout=120) == 0
-    assert "interrupted" in seen
+    assert "interrupted in the job" in seen, seen
