@@ -7,6 +7,7 @@ from __future__ import annotations
 import io
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -191,9 +192,11 @@ def test_a_signal_at_any_moment_leaves_a_complete_folder(tmp_path: Path) -> None
         (4.0, signal.SIGINT, True),
         (6.0, signal.SIGTERM, True),
     ]:
-        before = read_manifest(out) if old else None
+        if old and not out.exists():  # build the old folder this round starts from
+            assert _child(out, figures=False).wait(timeout=120) == 0
         if not old:
-            assert not out.exists()
+            shutil.rmtree(out, ignore_errors=True)
+        before = read_manifest(out) if old else None
         proc = _child(out, figures=True)
         time.sleep(delay)
         proc.send_signal(sig)
@@ -211,7 +214,4 @@ def test_a_signal_at_any_moment_leaves_a_complete_folder(tmp_path: Path) -> None
                 assert not out.exists()
             else:
                 assert read_manifest(out) == before
-        if not out.exists():  # build the old folder the next rounds start from
-            proc = _child(out, figures=False)
-            assert proc.wait(timeout=120) == 0
     assert "interrupted in the job" in seen, seen
