@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 
 from ..errors import SimulationDivergedError
-from ..sweep.engines import default_workers
 from ..validation import positive_int
 
 __all__ = ["resolve_workers", "job_pool", "Diverged", "raise_if_diverged"]
@@ -27,7 +26,11 @@ __all__ = ["resolve_workers", "job_pool", "Diverged", "raise_if_diverged"]
 
 def resolve_workers(workers: int | None) -> int:
     """``workers`` validated (an integer >= 1), or the CPUs this process may run on."""
-    return default_workers() if workers is None else positive_int("workers", workers)
+    if workers is not None:
+        return positive_int("workers", workers)
+    from ..sweep.engines import default_workers  # the sweep package is not needed otherwise
+
+    return default_workers()
 
 
 class _InProcess(Executor):
