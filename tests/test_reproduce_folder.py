@@ -215,3 +215,12 @@ def test_a_signal_at_any_moment_leaves_a_complete_folder(tmp_path: Path) -> None
             else:
                 assert read_manifest(out) == before
     assert "interrupted in the job" in seen, seen
+
+
+def test_a_folder_of_other_files_is_refused_not_replaced(tmp_path: Path) -> None:
+    out = tmp_path / "mine"
+    out.mkdir()
+    (out / "notes.txt").write_text("keep me")
+    with pytest.raises(InvalidParameterError, match="out_dir"):
+        small(out, workers=1)
+    assert [p.name for p in out.iterdir()] == ["notes.txt"] and leftovers(tmp_path) == []

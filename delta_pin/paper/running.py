@@ -49,13 +49,29 @@ def versions() -> dict[str, str]:
     }
 
 
-def output_folder(value: str | Path) -> Path:
-    """The output folder as a path (not created: a staged folder takes its place);
-    :class:`InvalidParameterError` if a file stands there."""
+def output_folder(value: str | Path, replaced: bool = True) -> Path:
+    """The output folder as a path (not created: a staged folder takes its place).
+
+    With ``replaced`` (the reproduce job swaps the whole folder), an existing folder must be
+    empty or a results folder (its ``manifest.json``, or the ``results.json`` of an older
+    version): a folder of other files is refused rather than deleted.
+
+    Raises:
+        InvalidParameterError: a file stands there, or a folder that is not a results one.
+    """
     out = Path(value)
     if out.exists() and not out.is_dir():
         raise InvalidParameterError("out_dir", str(value), "a folder (this is a file)")
-    return out
+    if replaced and out.is_dir():
+        markers = (MANIFEST, "results.json")
+        if any(out.iterdir()) and not any((out / m).is_file() for m in markers):
+            raise InvalidParameterError(
+                "out_dir",
+                str(value),
+                "a new or empty folder, or a results folder (this one holds other files, "
+                "and the results replace the whole folder)",
+            )
+    return out.resolve() if out.name in ("", "..") else out  # a staging folder needs a name
 
 
 def carry_over(old: Path, stage: Path, replaced: tuple[str, ...]) -> list[Path]:

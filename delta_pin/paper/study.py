@@ -98,7 +98,7 @@ def study(
     scen_list = list(dict.fromkeys(get_scenario(s).number for s in scenarios))
     for case in cases:
         choice("case.controller", case.controller, ctl.CONTROLLER_NAMES)
-    out = output_folder(out_dir)
+    out = output_folder(out_dir, replaced=False)
     traj = default_cycle(params) if trajectory is None else trajectory
     control_dt = check_control_dt(traj, control_dt)
     ref = traj.precompute(control_dt)
