@@ -28,7 +28,7 @@ def add_reproduce(sub: argparse._SubParsersAction) -> Runner:
             "IV and V beside the paper's numbers (one pair per plant), the steady-state error "
             "at the end of every rest and the acceptance checks; writes results.json, "
             "tables.md, runs/<name>.json|csv|npz and the figures fig4-fig9 (PNG) into --out. "
-            "A progress bar goes to stderr. About 20-30 s on two cores."
+            "A progress bar goes to stderr."
         ),
     )
     p.add_argument(
@@ -94,6 +94,13 @@ def add_reproduce(sub: argparse._SubParsersAction) -> Runner:
         help="exit with status 3 when an acceptance check on the simplified plant fails",
     )
     p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="processes for the runs and figures (default: one per CPU; 1: all in this process)",
+    )
+    p.add_argument(
         "--study",
         action="store_true",
         help="also run the study (BSNN orders 1-4, both training signals, PID, PD + gravity, "
@@ -126,6 +133,7 @@ def _run_reproduce(args: argparse.Namespace) -> int:
         control_dt=dt,
         mass_model=args.mass_model,
         trajectory=traj if args.trajectory is not None else None,
+        workers=args.workers,
     )
     if args.study:
         study(

@@ -38,6 +38,7 @@ from ..errors import InvalidParameterError
 from ..files import MANIFEST, staged_folder, write_text_atomic
 from ..robot.parameters import DeltaParameters
 from ..sim.jsonfile import write_json
+from ..sim.plan import check_control_dt
 from ..sim.results import RunResult, run_name
 from ..sim.runner import DEFAULT_CONTROL_DT
 from ..sim.scenarios import get_scenario
@@ -48,7 +49,7 @@ from .data import PAPER_TABLES, paper_row_dict
 from .jobs import RunDone, figure_job, group_figures, run_job
 from .parallel import job_pool, raise_if_diverged, resolve_workers
 from .report import report
-from .running import Progress, check_control_dt, output_folder, versions
+from .running import Progress, output_folder, versions
 from .tables import Key
 
 __all__ = ["Reproduction", "reproduce"]

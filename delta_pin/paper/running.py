@@ -19,14 +19,11 @@ from ..sim.results import RunResult
 from ..sim.runner import make_model, run_closed_loop
 from ..sim.scenarios import Scenario
 from ..trajectory.cycle import CartesianTrajectory, SampledReference
-from ..validation import positive
 
 __all__ = [
     "versions",
     "output_folder",
     "carry_over",
-    "MIN_PERIODS_PER_SEGMENT",
-    "check_control_dt",
     "Progress",
     "run_case",
 ]
@@ -94,29 +91,6 @@ def carry_over(old: Path, stage: Path, replaced: tuple[str, ...]) -> list[Path]:
             shutil.copy2(src, dst)
         kept.append(dst)
     return kept
-
-
-#: The fewest control periods a segment of the cycle may last (the runner's rule).
-MIN_PERIODS_PER_SEGMENT = 10
-
-
-def check_control_dt(trajectory: CartesianTrajectory, control_dt: float) -> float:
-    """``control_dt`` [s] if every segment of ``trajectory`` lasts at least
-    :data:`MIN_PERIODS_PER_SEGMENT` control periods; else :class:`InvalidParameterError`
-    naming the shortest segment and the longest period that would do."""
-    dt = positive("control_dt", control_dt, "s")
-    seg = min(trajectory.timeline, key=lambda s: s.duration)
-    n = MIN_PERIODS_PER_SEGMENT
-    if seg.duration < n * dt * (1.0 - 1e-9):
-        name = f" {seg.name!r}" if seg.name else ""
-        raise InvalidParameterError(
-            "control_dt",
-            control_dt,
-            f"a period [s] that resolves every segment of the cycle (at least {n} each); "
-            f"segments[{seg.index}]{name}, a {seg.kind} of {seg.duration:g} s, gets "
-            f"{seg.duration / dt:.3g}: use control_dt <= {seg.duration / n:g} s",
-        )
-    return dt
 
 
 class Progress:

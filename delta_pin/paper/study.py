@@ -18,11 +18,12 @@ from ..files import staged_folder, write_text_atomic
 from ..robot.parameters import DeltaParameters
 from ..sim.jsonfile import write_json
 from ..sim.metrics import improvement_percent
+from ..sim.plan import check_control_dt
 from ..sim.runner import DEFAULT_CONTROL_DT
 from ..sim.scenarios import get_scenario
 from ..trajectory.cycle import CartesianTrajectory, default_cycle
 from ..validation import choice, choices
-from .running import Progress, carry_over, check_control_dt, output_folder, run_case, versions
+from .running import Progress, carry_over, output_folder, run_case, versions
 from .tables import cell, render
 
 __all__ = ["StudyCase", "STUDY_CASES", "STUDY_FILES", "study"]
