@@ -85,7 +85,9 @@ class ComputedTorque(_ModelBased):
         kd: [1/s], scalar or 3 values. Default 2 omega = 80 (critically damped).
         payload: the mass the model assumes on the platform [kg], >= 0. Default 0.
 
-    ``terms`` = {"feedback": M(q) (Kp e + Kd de), "model": M(q) ddq_d + C dq + G}.
+    ``terms`` = {"feedback": M(q) (Kp e + Kd de), "model": M(q) ddq_d + C dq + G}; the
+    model term is the model's ``inverse_dynamics(q, dq, ddq_d, payload)`` when it has one
+    (one evaluation of the kinematics instead of three).
     """
 
     name = "computed-torque"
@@ -99,6 +101,8 @@ class ComputedTorque(_ModelBased):
         payload: float = 0.0,
     ) -> None:
         super().__init__(model, kp, kd, payload)
+        inverse = getattr(self.model, "inverse_dynamics", None)
+        self._inverse = inverse if callable(inverse) else None
 
     def step(
         self,
@@ -110,9 +114,13 @@ class ComputedTorque(_ModelBased):
         ddq_d: Array,
     ) -> Array:
         """tau = M (ddq_d + Kp e + Kd de) + C dq + G [N m], shape (3,)."""
-        m = self.model.mass_matrix(q, self.payload)
+        if self._inverse is not None:  # the model's own M ddq + C dq + G, one call
+            model = self._inverse(q, dq, ddq_d, self.payload)
+            m = self.model.mass_matrix(q, self.payload)
+        else:
+            m = self.model.mass_matrix(q, self.payload)
+            model = m @ ddq_d + self.model.coriolis_matrix(q, dq, self.payload) @ dq
+            model += self.model.gravity(q, self.payload)
         feedback = m @ (self.kp * (q_d - q) + self.kd * (dq_d - dq))
-        model = m @ ddq_d + self.model.coriolis_matrix(q, dq, self.payload) @ dq
-        model += self.model.gravity(q, self.payload)
         self._terms = {"feedback": feedback, "model": model}
         return feedback + model

@@ -22,6 +22,7 @@ __all__ = [
     "ModelFileError",
     "ClosureViolationError",
     "SimulationDivergedError",
+    "JointLimitError",
     "TrajectoryError",
     "WorkspaceViolationError",
     "ControllerConfigError",
@@ -184,6 +185,31 @@ class SimulationDivergedError(DeltaError, RuntimeError):
         self.reason = reason
         self.partial = partial
         super().__init__(f"simulation diverged at t={self.time:.6f} s: {reason}")
+
+
+class JointLimitError(SimulationDivergedError):
+    """A run took a motor angle out of the arms' range [q_min, q_max] (plants built with
+    ``joint_range="error"``, the default; README "Modelling choices").
+
+    Attributes (besides :class:`SimulationDivergedError`'s):
+        joint: index (0, 1, 2) of the first motor out of range.
+        angle: its angle [rad].
+        bounds: (q_min, q_max) [rad].
+    """
+
+    def __init__(
+        self, time: float, q: Any, v: Any, joint: int, angle: float, bounds: tuple[float, float]
+    ) -> None:
+        self.joint = int(joint)
+        self.angle = float(angle)
+        self.bounds = (float(bounds[0]), float(bounds[1]))
+        super().__init__(
+            time,
+            q,
+            v,
+            f"motor {self.joint + 1} at {self.angle:.6f} rad left the range "
+            f"[{self.bounds[0]:.6f}, {self.bounds[1]:.6f}] rad",
+        )
 
 
 class TrajectoryError(DeltaError, ValueError):

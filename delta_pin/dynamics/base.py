@@ -3,16 +3,16 @@
 from __future__ import annotations
 
 import math
-from typing import Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, InvalidParameterError, JointLimitError
 from ..typing import Array
 from .payload import Payload
 
-__all__ = ["Plant", "check_torque"]
+__all__ = ["Plant", "check_torque", "check_payload", "JOINT_RANGES", "JointRange", "check_range"]
 
 
 class Plant(Protocol):
@@ -47,3 +47,28 @@ def check_torque(tau: ArrayLike, time: float) -> Array:
     if not (math.isfinite(arr[0]) and math.isfinite(arr[1]) and math.isfinite(arr[2])):
         raise InvalidInputError("tau", tau, f"motor torques must be finite (t={time:.6f} s)")
     return arr
+
+
+#: How a plant treats the arms' range [q_min, q_max]: ``"error"`` raises
+#: :class:`~delta_pin.errors.JointLimitError` at the first step that leaves it; ``"free"``
+#: lets the arms pass (MuJoCo's limits then switched off). README "Modelling choices".
+JointRange = Literal["error", "free"]
+JOINT_RANGES: tuple[JointRange, ...] = ("error", "free")
+
+
+def check_payload(payload: Any) -> Any:
+    """``payload`` if it is a :class:`Payload` or ``None``, else :class:`InvalidParameterError`."""
+    if payload is None or isinstance(payload, Payload):
+        return payload
+    raise InvalidParameterError(
+        "payload", payload, "a Payload (e.g. Payload(mass=1.0) [kg]) or None"
+    )
+
+
+def check_range(qa: Any, lo: float, hi: float, time: float, q: Any, v: Any) -> None:
+    """:class:`JointLimitError` if a motor angle of qa (three floats) [rad] is outside
+    [lo, hi]; q, v: the full state reported with it."""
+    for k in range(3):
+        a = qa[k]
+        if not lo <= a <= hi:
+            raise JointLimitError(time, q, v, k, a, (lo, hi))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -12,8 +13,8 @@ from ..errors import ClosureViolationError, SimulationDivergedError
 from ..robot.model import DeltaModel, MassModel
 from ..robot.parameters import DeltaParameters
 from ..typing import Array
-from ..validation import positive, positive_int, positive_or_none, vector
-from .base import check_torque
+from ..validation import choice, positive, positive_int, positive_or_none, vector
+from .base import JOINT_RANGES, JointRange, check_payload, check_range, check_torque
 from .encoder import Encoder
 from .friction import Friction
 from .integrator import ConstrainedIntegrator
@@ -42,9 +43,16 @@ class FullPlant:
             manifold (:meth:`project`); 0 (default) never.
         proximal: (accuracy, mu, max_iter) of ``pin.ProximalSettings``.
         friction, torque_limit [N m] (symmetric saturation), encoder: see the classes.
-        check_every: every so many steps, check the state is finite and closed.
+        check_every: every so many steps, check the state is closed (it is checked finite,
+            and in range, at every step).
         divergence_residual: closure residual [m] taken as divergence
             (:class:`SimulationDivergedError`).
+        joint_range: ``"error"`` (default): :class:`~delta_pin.errors.JointLimitError` at
+            the first step that takes a motor angle out of [q_min, q_max]; ``"free"``: no
+            limit (:data:`~delta_pin.dynamics.base.JOINT_RANGES`).
+
+    After a :class:`SimulationDivergedError` every state accessor raises it again until
+    :meth:`reset` or :meth:`set_state`.
     """
 
     def __init__(
@@ -63,6 +71,7 @@ class FullPlant:
         encoder: Encoder | None = None,
         check_every: int = 100,
         divergence_residual: float = 1e-4,
+        joint_range: JointRange = "error",
     ) -> None:
         self.dt = positive("dt", dt, "s")
         if model is None:
@@ -91,6 +100,10 @@ class FullPlant:
         self.friction = friction if friction is not None and friction.active else None
         self.torque_limit = positive_or_none("torque_limit", torque_limit, "N m")
         self.encoder = encoder
+        self.joint_range: JointRange = choice("joint_range", joint_range, JOINT_RANGES)
+        self._limited = joint_range == "error"
+        self._bounds = (self.params.q_min, self.params.q_max)
+        self._broken: SimulationDivergedError | None = None
         self._motor_v = model.motor_v
         self._motor_q = model.motor_q
         self._platform_joint = model.platform_joint
@@ -115,6 +128,7 @@ class FullPlant:
         )
         self.time = float(time)
         self.steps = 0
+        self._broken = None
         if self.encoder is not None:
             self.encoder.reset()
 
@@ -128,9 +142,11 @@ class FullPlant:
         if vres > tolerance:
             raise ClosureViolationError(vres, tolerance, "velocity")
         self.q, self.v = qf.copy(), vf.copy()
+        self._broken = None
 
     def set_payload(self, payload: Payload | None) -> None:
         """Fix a payload to the platform (``None`` removes it); takes effect at the next step."""
+        check_payload(payload)
         base = self._platform_inertia
         self.model.inertias[self._platform_joint] = (
             base if payload is None or payload.mass == 0.0 else base + payload.pin_inertia()
@@ -139,14 +155,17 @@ class FullPlant:
 
     def actuated_position(self) -> Array:
         """Motor angles [rad]."""
+        self._live()
         return self.q[self._motor_q].copy()
 
     def actuated_velocity(self) -> Array:
         """Motor velocities [rad/s]."""
+        self._live()
         return self.v[self._motor_v].copy()
 
     def measure(self) -> tuple[Array, Array]:
         """(angles [rad], velocities [rad/s]) as the encoders report them."""
+        self._live()
         q, dq = self.q[self._motor_q], self.v[self._motor_v]
         if self.encoder is None:
             return q.copy(), dq.copy()
@@ -154,12 +173,14 @@ class FullPlant:
 
     def platform_position(self) -> Array:
         """Platform centre X [m] from the tree's forward kinematics (its frame only)."""
+        self._live()
         m, d = self.model, self.data
         pin.forwardKinematics(m, d, self.q)
         return pin.updateFramePlacement(m, d, self.delta.platform_frame).translation.copy()
 
     def closure_residual(self) -> float:
-        """Largest closure position residual [m]."""
+        """Largest closure position residual [m] of the plant's state."""
+        self._live()
         return float(np.abs(self.delta.closure_residual(self.q)).max())
 
     # --------------------------------------------------------------- dynamics
@@ -183,6 +204,7 @@ class FullPlant:
 
     def step(self, tau: ArrayLike) -> None:
         """Advance by dt with the motor torques tau [N m] held (zero-order hold)."""
+        self._live()
         t = check_torque(tau, self.time)
         if self.torque_limit is not None:
             t = np.clip(t, -self.torque_limit, self.torque_limit)
@@ -199,6 +221,7 @@ class FullPlant:
     def step_feedback(self, law: Callable[[Array, Array], ArrayLike]) -> None:
         """Advance by dt under the motor torque law tau = law(q_act, dq_act) [N m],
         evaluated at every stage of the scheme (no zero-order hold)."""
+        self._live()
         mv, mq = self._motor_v, self._motor_q
 
         def torque(q: Array, v: Array) -> Array:
@@ -211,9 +234,24 @@ class FullPlant:
         self.q, self.v = self.integ.step(self.q, self.v, None, torque)
         self._after_step()
 
+    def _live(self) -> None:
+        """Raise the divergence again if the state is the one that diverged."""
+        if self._broken is not None:
+            raise self._broken
+
     def _after_step(self) -> None:
         self.steps += 1
         self.time += self.dt
+        q, v = self.q, self.v
+        if not math.isfinite(q.dot(q) + v.dot(v)):
+            self._diverged("state is not finite (or beyond 1e154)")
+        if self._limited:
+            lo, hi = self._bounds
+            try:
+                check_range(q[self._motor_q].tolist(), lo, hi, self.time, q, v)
+            except SimulationDivergedError as exc:
+                self._broken = exc
+                raise
         n = self.steps
         if self.projection_every and n % self.projection_every == 0:
             self.project()
@@ -240,12 +278,14 @@ class FullPlant:
             self._diverged(f"closure residual {res:.3e} m > {self.divergence_residual:.1e} m")
 
     def _diverged(self, reason: str) -> None:
-        raise SimulationDivergedError(self.time, self.q, self.v, reason)
+        self._broken = SimulationDivergedError(self.time, self.q, self.v, reason)
+        raise self._broken
 
     # ------------------------------------------------- analysis (not the hot path)
 
     def energy(self) -> tuple[float, float]:
         """(kinetic, gravity potential) energy [J] of the current state (armature included)."""
+        self._live()
         m, d = self.model, self.data
         mass = pin.crba(m, d, self.q)
         mass = np.triu(mass) + np.triu(mass, 1).T

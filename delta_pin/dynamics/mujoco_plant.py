@@ -33,8 +33,8 @@ from ..robot.model import DeltaModel, model_files
 from ..robot.naming import NAMES
 from ..robot.parameters import DeltaParameters
 from ..typing import Array
-from ..validation import numbers, positive
-from .base import check_torque
+from ..validation import choice, numbers, positive
+from .base import JOINT_RANGES, JointRange, check_payload, check_range, check_torque
 
 if TYPE_CHECKING:
     from .payload import Payload
@@ -100,6 +100,9 @@ class MujocoPlant:
         solimp: the closures' impedance (dmin, dmax, width [m], midpoint, power).
         params: the robot the file describes (default: the paper's); used to assemble
             closed configurations in :meth:`reset`.
+        joint_range: ``"error"`` (default): :class:`~delta_pin.errors.JointLimitError` at
+            the first step that takes a motor angle out of [q_min, q_max] (the file's motor
+            limits never act before); ``"free"``: the motor limits switched off.
 
     Raises:
         OptionalDependencyError: MuJoCo is not installed.
@@ -116,8 +119,11 @@ class MujocoPlant:
         solref: Sequence[float] = DEFAULT_SOLREF,
         solimp: Sequence[float] = DEFAULT_SOLIMP,
         params: DeltaParameters | None = None,
+        joint_range: JointRange = "error",
     ) -> None:
         mj = import_mujoco()
+        self.joint_range: JointRange = choice("joint_range", joint_range, JOINT_RANGES)
+        self._broken: SimulationDivergedError | None = None
         self._mj = mj
         self.params = DeltaParameters.paper() if params is None else params
         dt = positive("dt", dt, "s")
@@ -173,6 +179,10 @@ class MujocoPlant:
         self._from_delta = np.array([self.delta.q_index(n) for n in order])
         self._motor_q = np.array([self._qpos[n] for n in self.delta.motor_joints])
         self._motor_v = np.array([self._dof[n] for n in self.delta.motor_joints])
+        motor_ids = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, n) for n in self.delta.motor_joints]
+        self._bounds = (self.params.q_min, self.params.q_max)
+        if joint_range == "free":  # the file's motor range is then no limit (README)
+            m.jnt_limited[motor_ids] = 0
         self._platform = int(mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, NAMES.platform))
         if self._platform < 0:
             raise ModelFileError(where, f"no body '{NAMES.platform}'")
@@ -204,6 +214,7 @@ class MujocoPlant:
     @property
     def q(self) -> Array:
         """Full configuration in :class:`~delta_pin.model.DeltaModel`'s order (21,) [m, rad]."""
+        self._live()
         out = np.empty(len(self._to_mj_q))
         out[self._from_delta] = self.data.qpos[self._to_mj_q]
         return out
@@ -211,16 +222,19 @@ class MujocoPlant:
     @property
     def v(self) -> Array:
         """Full velocity in :class:`~delta_pin.model.DeltaModel`'s order (21,) [m/s, rad/s]."""
+        self._live()
         out = np.empty(len(self._to_mj_v))
         out[self._from_delta] = self.data.qvel[self._to_mj_v]
         return out
 
     def actuated_position(self) -> Array:
         """The motor angles q_act (3,) [rad]."""
+        self._live()
         return self.data.qpos[self._motor_q].copy()
 
     def actuated_velocity(self) -> Array:
         """The motor velocities dq_act (3,) [rad/s]."""
+        self._live()
         return self.data.qvel[self._motor_v].copy()
 
     def measure(self) -> tuple[Array, Array]:
@@ -229,11 +243,13 @@ class MujocoPlant:
 
     def platform_position(self) -> Array:
         """The platform centre in the base frame (3,) [m]."""
+        self._live()
         return self.data.xpos[self._platform].copy()
 
     def closure_residual(self) -> Array:
         """Position residuals of the six ``connect`` s (6, 3) [m]: body1's anchor minus
         body2's, from the body poses of the last step."""
+        self._live()
         m, d = self.model, self.data
         out = np.empty((m.neq, 3))
         for k in range(m.neq):
@@ -289,6 +305,7 @@ class MujocoPlant:
         removes it. Takes effect at the next step."""
         import pinocchio as pin
 
+        check_payload(payload)
         mj, m = self._mj, self.model
         mass, ipos, iquat, diag = self._platform_inertial
         rot = np.empty(9)
@@ -327,6 +344,7 @@ class MujocoPlant:
         v = np.zeros(self.delta.model.nv)
         if dq_act is not None:
             v = self.delta.assemble_velocity(q, dq_act)
+        self._broken = None
         mj.mj_resetData(m, d)
         d.qpos[self._to_mj_q] = q[self._from_delta]
         d.qvel[self._to_mj_v] = v[self._from_delta]
@@ -350,6 +368,7 @@ class MujocoPlant:
             SimulationDivergedError: the state is not finite, or MuJoCo reported a bad
                 acceleration or an unstable simulation (it would then silently reset).
         """
+        self._live()
         t = check_torque(tau, self.time)
         d = self.data
         d.qfrc_applied[self._motor_v] = t
@@ -364,4 +383,17 @@ class MujocoPlant:
             self._warnings_seen = self._warning_counts()
         if bad or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             reason = f"MuJoCo warnings {bad}" if bad else "NaN or inf in the state"
-            raise SimulationDivergedError(d.time, d.qpos, d.qvel, reason)
+            self._broken = SimulationDivergedError(d.time, d.qpos, d.qvel, reason)
+            raise self._broken
+        if self.joint_range == "error":
+            lo, hi = self._bounds
+            try:
+                check_range(d.qpos[self._motor_q].tolist(), lo, hi, d.time, d.qpos, d.qvel)
+            except SimulationDivergedError as exc:
+                self._broken = exc
+                raise
+
+    def _live(self) -> None:
+        """Raise the divergence again if the state is the one that diverged."""
+        if self._broken is not None:
+            raise self._broken

@@ -13,7 +13,7 @@ from ..robot import kinematics as kin
 from ..robot.parameters import DeltaParameters
 from ..typing import Array
 from ..validation import choice, positive, positive_or_none, vector
-from .base import check_torque
+from .base import JOINT_RANGES, JointRange, check_payload, check_range, check_torque
 from .encoder import Encoder
 from .friction import Friction
 from .paper_model import PaperModel
@@ -34,6 +34,11 @@ class SimplifiedPlant:
         integrator: ``"rk4"`` (default), ``"midpoint"`` or ``"semi-implicit"``.
         torque_limit [N m] (symmetric saturation), friction, encoder: as for
             :class:`~delta_pin.dynamics.full_plant.FullPlant`.
+        joint_range: ``"error"`` (default) or ``"free"``, as for
+            :class:`~delta_pin.dynamics.full_plant.FullPlant`.
+
+    A step that would leave a non-finite state raises :class:`SimulationDivergedError`
+    and keeps the last finite state.
     """
 
     def __init__(
@@ -45,6 +50,7 @@ class SimplifiedPlant:
         torque_limit: float | None = None,
         friction: Friction | None = None,
         encoder: Encoder | None = None,
+        joint_range: JointRange = "error",
     ) -> None:
         self.model = PaperModel(params)
         self.params = self.model.params
@@ -54,6 +60,8 @@ class SimplifiedPlant:
         self.torque_limit = positive_or_none("torque_limit", torque_limit, "N m")
         self.friction = friction if friction is not None and friction.active else None
         self.encoder = encoder
+        self.joint_range: JointRange = choice("joint_range", joint_range, JOINT_RANGES)
+        self._limited = joint_range == "error"
         self.payload: Payload | None = None
         self._m_t = self.params.m_t
         self.q = np.zeros(3)
@@ -81,7 +89,7 @@ class SimplifiedPlant:
 
     def set_payload(self, payload: Payload | None) -> None:
         """Add the payload's mass to the platform (``None`` removes it)."""
-        self.payload = payload
+        self.payload = check_payload(payload)
         self._m_t = self.params.m_t + (0.0 if payload is None else payload.mass)
 
     def step(self, tau: ArrayLike) -> None:
@@ -98,6 +106,9 @@ class SimplifiedPlant:
             raise SimulationDivergedError(self.time, self.q, self.dq, str(exc)) from exc
         if not all(math.isfinite(v) for v in q + dq):
             raise SimulationDivergedError(self.time, self.q, self.dq, "state is not finite")
+        if self._limited:
+            p = self.params
+            check_range(q, p.q_min, p.q_max, self.time + self.dt, q, dq)
         self.q, self.dq = np.array(q), np.array(dq)
         self.time += self.dt
 
