@@ -546,3 +546,44 @@ def test_mujoco_follows_pinocchio_over_the_whole_default_cycle() -> None:
     # feed-forward), the gravity sag of about 1.4e-3 rad at the end
     assert np.abs(q_pin[1:] - q_d).max() < 0.15
     assert np.abs(q_pin[-1] - q_d[-1]).max() < 3e-3
+
+
+def test_a_swing_into_the_stop_fails_alike_in_mujoco_and_pinocchio() -> None:
+    """The arms fall from rest past q_max: both plants raise JointLimitError at the same
+    step on the same motor; with joint_range="free" (no limit anywhere) they agree beyond."""
+    from delta_pin.dynamics import FullPlant
+    from delta_pin.errors import JointLimitError
+
+    q0 = [0.3, 0.0, -0.2]
+    hits = []
+    for joint_range in ("error", "free"):
+        mjp = MujocoPlant(dt=1e-3, solref=(-4e6, -4e3), joint_range=joint_range)
+        full = FullPlant(dt=1e-3, baumgarte=mjp.closure_baumgarte(), joint_range=joint_range)
+        if joint_range == "error":
+            for plant in (mjp, full):
+                plant.reset(q0)
+                with pytest.raises(JointLimitError) as info:
+                    for _ in range(2000):
+                        plant.step(np.zeros(3))
+                hits.append(info.value)
+                with pytest.raises(SimulationDivergedError):
+                    plant.actuated_position()
+            a, b = hits
+            assert a.time == pytest.approx(b.time, abs=1e-9) and a.joint == b.joint
+            assert a.angle == pytest.approx(b.angle, abs=1e-5)
+        else:
+            mjp.reset(q0)
+            full.reset(q0)
+            for _ in range(round(hits[0].time / 1e-3) + 100):  # 0.1 s past the stop
+                mjp.step(np.zeros(3))
+                full.step(np.zeros(3))
+            assert mjp.actuated_position().max() > mjp.params.q_max + 0.1
+            gap = np.abs(mjp.actuated_position() - full.actuated_position()).max()
+            # soft closures at dt = 1 ms drift apart by ~2e-3 rad over this fall; with
+            # MuJoCo's passive joints' limits left on the two were 0.5 rad apart here
+            assert gap < 1e-2
+
+
+def test_mujoco_plant_refuses_a_bare_number_as_payload() -> None:
+    with pytest.raises(InvalidParameterError, match="Payload"):
+        MujocoPlant().set_payload(1.0)  # type: ignore[arg-type]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
@@ -243,8 +242,8 @@ class FullPlant:
         self.steps += 1
         self.time += self.dt
         q, v = self.q, self.v
-        if not math.isfinite(q.dot(q) + v.dot(v)):
-            self._diverged("state is not finite (or beyond 1e154)")
+        if not (np.isfinite(q).all() and np.isfinite(v).all()):
+            self._diverged("state is not finite")
         if self._limited:
             lo, hi = self._bounds
             try:

@@ -102,7 +102,7 @@ class MujocoPlant:
             closed configurations in :meth:`reset`.
         joint_range: ``"error"`` (default): :class:`~delta_pin.errors.JointLimitError` at
             the first step that takes a motor angle out of [q_min, q_max] (the file's motor
-            limits never act before); ``"free"``: the motor limits switched off.
+            limits never act before); ``"free"``: every joint limit of the file switched off.
 
     Raises:
         OptionalDependencyError: MuJoCo is not installed.
@@ -179,10 +179,9 @@ class MujocoPlant:
         self._from_delta = np.array([self.delta.q_index(n) for n in order])
         self._motor_q = np.array([self._qpos[n] for n in self.delta.motor_joints])
         self._motor_v = np.array([self._dof[n] for n in self.delta.motor_joints])
-        motor_ids = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_JOINT, n) for n in self.delta.motor_joints]
         self._bounds = (self.params.q_min, self.params.q_max)
-        if joint_range == "free":  # the file's motor range is then no limit (README)
-            m.jnt_limited[motor_ids] = 0
+        if joint_range == "free":  # no joint limit at all, as in the Pinocchio plants (README)
+            m.jnt_limited[:] = 0
         self._platform = int(mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, NAMES.platform))
         if self._platform < 0:
             raise ModelFileError(where, f"no body '{NAMES.platform}'")

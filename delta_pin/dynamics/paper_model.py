@@ -166,20 +166,22 @@ class PaperModel:
             if not math.isfinite(sum(mm1[0]) + sum(mm1[1]) + sum(mm1[2])):
                 self._checked(np.array(mm1), "q, payload", q, [payload])
             return np.array(mm1)
-        (qb,), single = self._same_rows((q, "q"))
-        m_t = self._mass(payload)
-        jac = kin.jacobian(qb, self.params)
-        mm = self.params.I_aa * np.eye(3)[None] + m_t * np.einsum("nki,nkj->nij", jac, jac)
-        return self._checked(mm[0] if single else mm, "q, payload", q, [payload])
+        with np.errstate(all="ignore"):  # an overflow is refused by _checked
+            (qb,), single = self._same_rows((q, "q"))
+            m_t = self._mass(payload)
+            jac = kin.jacobian(qb, self.params)
+            mm = self.params.I_aa * np.eye(3)[None] + m_t * np.einsum("nki,nkj->nij", jac, jac)
+            return self._checked(mm[0] if single else mm, "q, payload", q, [payload])
 
     def coriolis_matrix(self, q: ArrayLike, dq: ArrayLike, payload: float = 0.0) -> Array:
         """C(q, dq) = J^T M_p dJ/dt [kg m^2/s] (Eq. 12 with the dJ/dt the text drops)."""
-        (qb, dqb), single = self._same_rows((q, "q"), (dq, "dq"))
-        m_t = self._mass(payload)
-        jac = kin.jacobian(qb, self.params)
-        djac = kin.jacobian_derivative(qb, dqb, self.params)
-        cc = m_t * np.einsum("nki,nkj->nij", jac, djac)
-        return self._checked(cc[0] if single else cc, "q, dq, payload", q, dq, [payload])
+        with np.errstate(all="ignore"):  # an overflow is refused by _checked
+            (qb, dqb), single = self._same_rows((q, "q"), (dq, "dq"))
+            m_t = self._mass(payload)
+            jac = kin.jacobian(qb, self.params)
+            djac = kin.jacobian_derivative(qb, dqb, self.params)
+            cc = m_t * np.einsum("nki,nkj->nij", jac, djac)
+            return self._checked(cc[0] if single else cc, "q, dq, payload", q, dq, [payload])
 
     def gravity(self, q: ArrayLike, payload: float = 0.0) -> Array:
         """G(q) = m_t g J^T z - m_ra g cos q [N m] (Eqs. 3, 7-9): the holding torque."""
@@ -190,12 +192,13 @@ class PaperModel:
             if not math.isfinite(gg1[0] + gg1[1] + gg1[2]):
                 self._checked(np.array(gg1), "q, payload", q, [payload])
             return np.array(gg1)
-        (qb,), single = self._same_rows((q, "q"))
-        p = self.params
-        m_t = self._mass(payload)
-        jac = kin.jacobian(qb, p)
-        gg = m_t * p.g * jac[:, 2, :] - p.m_ra * p.g * np.cos(qb)
-        return self._checked(gg[0] if single else gg, "q, payload", q, [payload])
+        with np.errstate(all="ignore"):  # an overflow is refused by _checked
+            (qb,), single = self._same_rows((q, "q"))
+            p = self.params
+            m_t = self._mass(payload)
+            jac = kin.jacobian(qb, p)
+            gg = m_t * p.g * jac[:, 2, :] - p.m_ra * p.g * np.cos(qb)
+            return self._checked(gg[0] if single else gg, "q, payload", q, [payload])
 
     def inverse_dynamics(
         self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike, payload: float = 0.0
@@ -212,12 +215,13 @@ class PaperModel:
             if not math.isfinite(tau1[0] + tau1[1] + tau1[2]):
                 self._checked(np.array(tau1), "q, dq, ddq", q, dq, ddq)
             return np.array(tau1)
-        (qb, dqb, ddqb), single = self._same_rows((q, "q"), (dq, "dq"), (ddq, "ddq"))
-        mm = self.mass_matrix(qb, payload)
-        cc = self.coriolis_matrix(qb, dqb, payload)
-        gg = self.gravity(qb, payload)
-        tau = np.einsum("nij,nj->ni", mm, ddqb) + np.einsum("nij,nj->ni", cc, dqb) + gg
-        return self._checked(tau[0] if single else tau, "q, dq, ddq", q, dq, ddq)
+        with np.errstate(all="ignore"):  # an overflow is refused by _checked
+            (qb, dqb, ddqb), single = self._same_rows((q, "q"), (dq, "dq"), (ddq, "ddq"))
+            mm = self.mass_matrix(qb, payload)
+            cc = self.coriolis_matrix(qb, dqb, payload)
+            gg = self.gravity(qb, payload)
+            tau = np.einsum("nij,nj->ni", mm, ddqb) + np.einsum("nij,nj->ni", cc, dqb) + gg
+            return self._checked(tau[0] if single else tau, "q, dq, ddq", q, dq, ddq)
 
     def forward_dynamics(
         self, q: ArrayLike, dq: ArrayLike, tau: ArrayLike, payload: float = 0.0
@@ -226,21 +230,21 @@ class PaperModel:
 
         A single state takes :meth:`forward_floats`.
         """
-        (qb, dqb, taub), single = self._same_rows((q, "q"), (dq, "dq"), (tau, "tau"))
-        m_t = self._mass(payload)
-        if single:
-            with np.errstate(all="ignore"):  # overflow: refused just below
+        with np.errstate(all="ignore"):  # an overflow is refused by _checked
+            (qb, dqb, taub), single = self._same_rows((q, "q"), (dq, "dq"), (tau, "tau"))
+            m_t = self._mass(payload)
+            if single:
                 ddq1 = np.array(
                     self.forward_floats(qb[0].tolist(), dqb[0].tolist(), taub[0].tolist(), m_t)
                 )
-            return self._checked(ddq1, "q, dq, tau", q, dq, tau)
-        mm = self.mass_matrix(qb, payload)
-        cc = self.coriolis_matrix(qb, dqb, payload)
-        gg = self.gravity(qb, payload)
-        rhs = taub - np.einsum("nij,nj->ni", cc, dqb) - gg
-        return self._checked(
-            np.linalg.solve(mm, rhs[:, :, None])[:, :, 0], "q, dq, tau", q, dq, tau
-        )
+                return self._checked(ddq1, "q, dq, tau", q, dq, tau)
+            mm = self.mass_matrix(qb, payload)
+            cc = self.coriolis_matrix(qb, dqb, payload)
+            gg = self.gravity(qb, payload)
+            rhs = taub - np.einsum("nij,nj->ni", cc, dqb) - gg
+            return self._checked(
+                np.linalg.solve(mm, rhs[:, :, None])[:, :, 0], "q, dq, tau", q, dq, tau
+            )
 
     def forward_floats(
         self, q: Sequence[float], dq: Sequence[float], tau: Sequence[float], m_t: float
