@@ -9,6 +9,10 @@ joint's side), and the equations of motion read
 
 so lambda (``data.lambda_c``) is the force the constraint applies to its first body, in
 that body's contact frame. The closures must hold at q (a closed configuration).
+
+For finite inputs each function returns finite numbers or raises a
+:class:`~delta_pin.errors.DeltaError`: an input so large that a result overflows is an
+:class:`~delta_pin.errors.InvalidInputError` naming it.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..errors import InvalidInputError, InvalidParameterError
 from ..typing import Array
-from ..validation import vector
+from ..validation import positive, vector
 
 __all__ = [
     "ConstrainedInverseDynamics",
@@ -45,10 +49,23 @@ class ConstrainedInverseDynamics(NamedTuple):
 def _indices(
     actuated: Sequence[int] | NDArray[np.intp], nv: int
 ) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
-    act = np.asarray(actuated, dtype=np.intp).ravel()
+    valid = f"distinct velocity indices in [0, {nv})"
+    try:
+        raw = np.asarray(actuated)
+    except (TypeError, ValueError):
+        raise InvalidParameterError("actuated", actuated, valid) from None
+    if raw.dtype.kind not in "iu" or raw.ndim != 1:
+        raise InvalidParameterError("actuated", actuated, valid)
+    act = raw.astype(np.intp)
     if act.size == 0 or len(set(act.tolist())) != act.size or (act < 0).any() or (act >= nv).any():
-        raise InvalidParameterError("actuated", actuated, f"distinct velocity indices in [0, {nv})")
+        raise InvalidParameterError("actuated", actuated, valid)
     return act, np.setdiff1d(np.arange(nv), act)
+
+
+def _finite(result: Array, name: str, value: ArrayLike, what: str) -> Array:
+    if not np.isfinite(result).all():
+        raise InvalidInputError(name, value, f"too large: {what} overflows")
+    return result
 
 
 def constraint_jacobian(
@@ -63,9 +80,10 @@ def constraint_jacobian(
     pin.computeJointJacobians(model, data, qf)
     for cm, cd in zip(constraint_models, constraint_datas, strict=True):
         cm.calc(model, data, cd)
-    return np.asarray(
+    j = np.asarray(
         pin.getConstraintsJacobian(model, data, constraint_models, constraint_datas), dtype=float
     )
+    return _finite(j, "q", q, "the constraint Jacobian")
 
 
 def constraint_drift(
@@ -95,7 +113,9 @@ def constraint_drift(
             world.append((data.oMi[joint] * placement).rotation @ acc)
         rotation = (data.oMi[cm.joint1_id] * cm.joint1_placement).rotation
         out.append(rotation.T @ (world[0] - world[1]))
-    return np.concatenate(out) if out else np.zeros(0)
+    with np.errstate(over="ignore", invalid="ignore"):
+        gamma = np.concatenate(out) if out else np.zeros(0)
+    return _finite(gamma, "v", v, "the constraint drift")
 
 
 def _complete(
@@ -104,7 +124,12 @@ def _complete(
     """x (nv,) with x[act] = known and J x = rhs, the passive part of least norm."""
     x = np.zeros(j.shape[1])
     x[act] = known
-    x[passive] = np.linalg.lstsq(j[:, passive], rhs - j[:, act] @ known, rcond=None)[0]
+    with np.errstate(over="ignore", invalid="ignore"):
+        b = rhs - j[:, act] @ known
+        if np.isfinite(b).all():
+            x[passive] = np.linalg.lstsq(j[:, passive], b, rcond=None)[0]
+        else:
+            x[passive] = np.nan
     return x
 
 
@@ -122,7 +147,8 @@ def closed_loop_velocity(
     act, passive = _indices(actuated, model.nv)
     va = vector("v_actuated", v_actuated, act.size)
     j = constraint_jacobian(model, data, constraint_models, constraint_datas, q)
-    return _complete(j, act, passive, va, np.zeros(j.shape[0]))
+    v = _complete(j, act, passive, va, np.zeros(j.shape[0]))
+    return _finite(v, "v_actuated", v_actuated, "the closed-loop velocity")
 
 
 def closed_loop_acceleration(
@@ -141,7 +167,8 @@ def closed_loop_acceleration(
     aa = vector("a_actuated", a_actuated, act.size)
     j = constraint_jacobian(model, data, constraint_models, constraint_datas, q)
     gamma = constraint_drift(model, data, constraint_models, q, v)
-    return _complete(j, act, passive, aa, -gamma)
+    a = _complete(j, act, passive, aa, -gamma)
+    return _finite(a, "a_actuated", a_actuated, "the closed-loop acceleration")
 
 
 def constrained_inverse_dynamics(
@@ -165,26 +192,58 @@ def constrained_inverse_dynamics(
     rows of J) leave lambda undetermined along the null space of J_p^T: the least-norm
     lambda is returned (tau does not depend on that choice). Motions the actuated joints
     cannot produce (the passive rows leave a residual above ``tolerance`` [N m, N] relative
-    to the largest generalised force) raise :class:`InvalidInputError`.
+    to the largest generalised force) raise :class:`InvalidInputError`. A non-finite
+    result names the input that makes it overflow (``v``, ``a`` or ``fext``).
     """
     act, passive = _indices(actuated, model.nv)
+    tol = positive("tolerance", tolerance)
     qf, vf, af = vector("q", q, model.nq), vector("v", v, model.nv), vector("a", a, model.nv)
     j = constraint_jacobian(model, data, constraint_models, constraint_datas, qf)
-    tree = np.asarray(
-        pin.rnea(model, data, qf, vf, af)
-        if fext is None
-        else pin.rnea(model, data, qf, vf, af, fext),
-        dtype=float,
-    )
+    tree = _rnea(model, data, qf, vf, af, fext)
+    if not np.isfinite(tree).all():
+        _overflow(model, data, qf, vf, af, fext, "the joint efforts")
     jp = j[:, passive]
     forces = np.linalg.lstsq(jp.T, tree[passive], rcond=None)[0]
     residual = float(np.abs(jp.T @ forces - tree[passive]).max(initial=0.0))
-    if residual > tolerance * max(1.0, float(np.abs(tree).max())):
+    if residual > tol * max(1.0, float(np.abs(tree).max())):
         raise InvalidInputError(
             "actuated",
             act,
             f"these joints cannot produce the motion: the passive joints would need "
             f"{residual:.3e} N m of effort",
         )
-    tau = tree[act] - j[:, act].T @ forces
+    with np.errstate(over="ignore", invalid="ignore"):
+        tau = tree[act] - j[:, act].T @ forces
+    if not (np.isfinite(tau).all() and np.isfinite(forces).all()):
+        _overflow(model, data, qf, vf, af, fext, "the efforts and constraint forces")
     return ConstrainedInverseDynamics(tau, forces)
+
+
+def _rnea(
+    model: pin.Model, data: pin.Data, q: Array, v: Array, a: Array, fext: pin.StdVec_Force | None
+) -> Array:
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = (
+            pin.rnea(model, data, q, v, a) if fext is None else pin.rnea(model, data, q, v, a, fext)
+        )
+    return np.asarray(out, dtype=float)
+
+
+def _overflow(
+    model: pin.Model,
+    data: pin.Data,
+    q: Array,
+    v: Array,
+    a: Array,
+    fext: pin.StdVec_Force | None,
+    what: str,
+) -> None:
+    """Raise :class:`InvalidInputError` naming the input that makes ``what`` overflow: the
+    external forces if the motion alone is finite, else the velocity if it overflows at
+    zero acceleration, else the acceleration."""
+    zero = np.zeros(model.nv)
+    if fext is not None and np.isfinite(_rnea(model, data, q, v, a, None)).all():
+        raise InvalidInputError("fext", "external forces", f"too large: {what} overflow")
+    if not np.isfinite(_rnea(model, data, q, v, zero, None)).all():
+        raise InvalidInputError("v", v, f"too large: {what} overflow")
+    raise InvalidInputError("a", a, f"too large: {what} overflow")

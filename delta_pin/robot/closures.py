@@ -18,7 +18,7 @@ import yaml
 from ..errors import ModelFileError
 from .generated import header
 from .naming import NAMES
-from .parameters import DeltaParameters
+from .parameters import DeltaParameters, as_params
 
 __all__ = ["CLOSURE_TYPES", "closures_yaml", "read_closures", "frame_id", "build_constraints"]
 
@@ -28,7 +28,7 @@ CLOSURE_TYPES = {"3d": pin.ContactType.CONTACT_3D, "6d": pin.ContactType.CONTACT
 
 def closures_yaml(params: DeltaParameters | None = None) -> str:
     """The closures YAML text of the Delta with ``params`` (default: the paper's robot)."""
-    p = DeltaParameters.paper() if params is None else params
+    p = as_params(params)
     doc = {
         "closed_loop": [list(pair) for pair in NAMES.closures],
         "type": ["3d"] * len(NAMES.closures),

@@ -2,8 +2,10 @@
 
 The same mathematics as :func:`~delta_pin.robot.kinematics.forward_kinematics`,
 :func:`~delta_pin.robot.kinematics.jacobian` and
-:func:`~delta_pin.robot.kinematics.jacobian_derivative` (tested equal), without validation
-or numpy overhead: a 3x3 problem costs more in numpy calls than in arithmetic.
+:func:`~delta_pin.robot.kinematics.jacobian_derivative` (tested equal), without numpy
+overhead: a 3x3 problem costs more in numpy calls than in arithmetic. The inputs are checked
+on a fast path (a float64 array or a list of three floats) and the results are finite or a
+:class:`~delta_pin.errors.DeltaError` is raised.
 """
 
 from __future__ import annotations
@@ -13,10 +15,11 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..errors import AssemblyError, SingularityError
+from ..errors import AssemblyError, InvalidInputError, SingularityError
 from ..typing import Array
+from ..validation import vector
 from .naming import AZIMUTHS
-from .parameters import DeltaParameters
+from .parameters import DeltaParameters, as_params
 
 __all__ = ["SINGULAR_TOL", "terms_one", "forward_kinematics_one"]
 
@@ -24,10 +27,9 @@ __all__ = ["SINGULAR_TOL", "terms_one", "forward_kinematics_one"]
 #: :func:`~delta_pin.robot.kinematics.singularity_measures`).
 SINGULAR_TOL = 1e-7
 
-_PAPER = DeltaParameters.paper()
-
 _UX = tuple(float(c) for c in np.cos(AZIMUTHS))
 _UY = tuple(float(c) for c in np.sin(AZIMUTHS))
+_ZERO3 = (0.0, 0.0, 0.0)
 
 
 def _solve3(m: list[list[float]], b: list[float]) -> list[float]:
@@ -44,21 +46,40 @@ def _solve3(m: list[list[float]], b: list[float]) -> list[float]:
     return [x1, x2, x3]
 
 
+def _three(name: str, value: ArrayLike) -> tuple[float, float, float]:
+    """Three finite floats from a float64 array (3,) or a list or tuple of three floats,
+    else through :func:`~delta_pin.validation.vector` (which names what is wrong)."""
+    if isinstance(value, np.ndarray) and value.shape == (3,) and value.dtype == np.float64:
+        a, b, c = value.tolist()
+    elif (
+        isinstance(value, (list, tuple))
+        and len(value) == 3
+        and all(type(v) is float for v in value)
+    ):
+        a, b, c = value
+    else:
+        a, b, c = vector(name, value, 3).tolist()
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
+        vector(name, value, 3)  # raises, naming the input
+    return a, b, c
+
+
 def terms_one(
-    q: Array, dq: Array, params: DeltaParameters, with_jacobian: bool = True
+    q: ArrayLike, dq: ArrayLike, params: DeltaParameters | None, with_jacobian: bool = True
 ) -> tuple[list[list[float]], list[float], list[float]]:
     """X, J and dJ/dt dq for ONE state on Python floats: the lean path of dynamics loops.
 
     Same mathematics as :func:`forward_kinematics`, :func:`jacobian` and
     :func:`jacobian_derivative` (tested equal), without validation or numpy
     overhead (a 3x3 problem costs more in numpy calls than in arithmetic).
-    Returns (J as nested lists, row-major; dJ/dt dq; X). ``q`` and ``dq`` must be
-    finite, of length 3. Raises :class:`SingularityError` or :class:`AssemblyError`.
+    Returns (J as nested lists, row-major; dJ/dt dq; X). ``q`` [rad] and ``dq`` [rad/s]:
+    three finite numbers each (else :class:`InvalidInputError`, as for a ``dq`` so large
+    that dJ/dt dq overflows). Raises :class:`SingularityError` or :class:`AssemblyError`.
     ``with_jacobian=False`` returns only X (empty lists for J and dJ/dt dq).
     """
-    p = params
+    p = as_params(params)
     big_l, rb, rp, ll = p.L, p.Rb, p.Rp, p.l
-    q1, q2, q3 = float(q[0]), float(q[1]), float(q[2])
+    q1, q2, q3 = _three("q", q)
     s = (math.sin(q1), math.sin(q2), math.sin(q3))
     c = (math.cos(q1), math.cos(q2), math.cos(q3))
     ax = [(rb + big_l * c[k]) * _UX[k] for k in range(3)]
@@ -70,12 +91,14 @@ def terms_one(
     cz = az
     d12 = (cx[1] - cx[0], cy[1] - cy[0], cz[1] - cz[0])
     d = math.sqrt(d12[0] ** 2 + d12[1] ** 2 + d12[2] ** 2)
+    if d < 1e-12 * ll:
+        raise AssemblyError(q, "the sphere centres of chains 1 and 2 coincide")
     ex = (d12[0] / d, d12[1] / d, d12[2] / d)
     d13 = (cx[2] - cx[0], cy[2] - cy[0], cz[2] - cz[0])
     i = ex[0] * d13[0] + ex[1] * d13[1] + ex[2] * d13[2]
     ey = (d13[0] - i * ex[0], d13[1] - i * ex[1], d13[2] - i * ex[2])
     j = math.sqrt(ey[0] ** 2 + ey[1] ** 2 + ey[2] ** 2)
-    if j < 1e-12:
+    if j < 1e-12 * ll:
         raise AssemblyError(q, "the three sphere centres are collinear")
     ey = (ey[0] / j, ey[1] / j, ey[2] / j)
     ez = (
@@ -113,7 +136,7 @@ def terms_one(
     )
     j1, j2, j3 = jq
     jac = [[r[0] * j1, r[1] * j2, r[2] * j3] for r in inv]
-    dq1, dq2, dq3 = float(dq[0]), float(dq[1]), float(dq[2])
+    dq1, dq2, dq3 = _three("dq", dq)
     dqs = (dq1, dq2, dq3)
     xd0 = jac[0][0] * dq1 + jac[0][1] * dq2 + jac[0][2] * dq3
     xd1 = jac[1][0] * dq1 + jac[1][1] * dq2 + jac[1][2] * dq3
@@ -128,15 +151,16 @@ def terms_one(
         rhs.append(djq * dqk - (dn0 * xd0 + dn1 * xd1 + dn2 * xd2))
     r0, r1, r2 = rhs
     djdq = [row[0] * r0 + row[1] * r1 + row[2] * r2 for row in inv]
+    if not math.isfinite(djdq[0] + djdq[1] + djdq[2]):
+        raise InvalidInputError("dq", dq, "too large: dJ/dt dq overflows")
     return jac, djdq, x
 
 
 def forward_kinematics_one(q: ArrayLike, params: DeltaParameters | None = None) -> Array:
     """Platform centre X [m] for ONE configuration, on Python floats (see :func:`terms_one`).
 
-    Same result as :func:`forward_kinematics`, for hot loops; ``q`` must be finite (3,).
+    Same result as :func:`forward_kinematics`, for hot loops; ``q``: three finite numbers
+    [rad] (else :class:`InvalidInputError`).
     """
-    p = _PAPER if params is None else params
-    qq = np.asarray(q, dtype=float)
-    _, _, x = terms_one(qq, np.zeros(3), p, with_jacobian=False)
+    _, _, x = terms_one(q, _ZERO3, as_params(params), with_jacobian=False)
     return np.array(x)

@@ -14,7 +14,7 @@ from ..validation import choice
 from .files import model_files
 from .mass_model import MASS_MODELS, MassModel
 from .model import DeltaModel
-from .parameters import DeltaParameters
+from .parameters import DeltaParameters, as_params
 from .write import write_description
 
 __all__ = ["FLOOR_CLEARANCE", "DeltaRobot", "load"]
@@ -63,7 +63,7 @@ def load(
     parameters: files generated in a temporary folder) and ``mass_model`` (``"distributed"``
     or ``"lumped"``, see :mod:`~delta_pin.robot.mass_model`), read from its URDF, closures
     YAML and SRDF."""
-    p = DeltaParameters.paper() if params is None else params
+    p = as_params(params)
     choice("mass_model", mass_model, MASS_MODELS)
     if p == DeltaParameters.paper():
         f = model_files()

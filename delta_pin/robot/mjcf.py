@@ -35,7 +35,7 @@ from .bodies import (
 from .files import model_files
 from .generated import header, number
 from .naming import AZIMUTHS, CHAINS, NAMES, PLATFORM_JOINTS, SIDES
-from .parameters import DeltaParameters
+from .parameters import DeltaParameters, as_params
 
 __all__ = [
     "DEFAULT_TIMESTEP",
@@ -98,7 +98,7 @@ def build_mjcf(params: DeltaParameters | None = None, name: str = "delta") -> ET
         params: the robot (default: the paper's, :meth:`DeltaParameters.paper`).
         name: the model's name.
     """
-    p = DeltaParameters.paper() if params is None else params
+    p = as_params(params)
     n = NAMES
     beta = rod_hang_angle(p)
     z0 = p.home_height
@@ -376,7 +376,7 @@ def load_pinocchio(
     """
     import pinocchio as pin
 
-    p = DeltaParameters.paper() if params is None else params
+    p = as_params(params)
     if path is None and params is not None and params != DeltaParameters.paper():
         with tempfile.TemporaryDirectory(prefix="delta-pin-") as tmp:
             return load_pinocchio(write_mjcf(Path(tmp) / "delta.xml", p), p, legacy)

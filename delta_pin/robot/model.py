@@ -22,7 +22,7 @@ from ..errors import (
 )
 from ..files import write_text_atomic
 from ..typing import Array
-from ..validation import vector
+from ..validation import positive, vector
 from . import closed_loop as cl
 from . import kinematics as kin
 from .bodies import rod_hang_angle
@@ -31,7 +31,7 @@ from .files import model_files
 from .loads import InverseDynamics, payload_inertia, platform_wrench
 from .mass_model import MASS_MODELS, MassModel
 from .naming import CHAINS, NAMES, PLATFORM_JOINTS
-from .parameters import DeltaParameters
+from .parameters import DeltaParameters, as_params
 from .reading import read_description
 from .srdf import named_poses
 from .urdf import urdf_string
@@ -85,6 +85,7 @@ class DeltaModel:
         missing = [j for j in self.motor_joints if not m.existJointName(j)]
         if missing:
             raise ModelFileError("name_mot", f"motor joints {missing} not in the model")
+        _check_layout(m)
         self.motor_q = np.array([m.joints[m.getJointId(j)].idx_q for j in self.motor_joints])
         self.motor_v = np.array([m.joints[m.getJointId(j)].idx_v for j in self.motor_joints])
         self.passive_v = np.setdiff1d(np.arange(m.nv), self.motor_v)
@@ -107,7 +108,7 @@ class DeltaModel:
     ) -> DeltaModel:
         """The Delta with ``params``: the shipped files for the paper's robot, else files
         generated in a temporary folder."""
-        p = DeltaParameters.paper() if params is None else params
+        p = as_params(params)
         if p == DeltaParameters.paper():
             files = model_files()
             return cls.from_files(files["urdf"], files["yaml"], p, mass_model=mass_model)
@@ -128,7 +129,7 @@ class DeltaModel:
         """A URDF and its closures YAML (and optionally the SRDF), read by
         :func:`~delta_pin.robot.reading.read_description`; ``params`` must be those the files
         were made from."""
-        p = DeltaParameters.paper() if params is None else params
+        p = as_params(params)
         d = read_description(urdf, closures, p, mass_model, srdf)
         return cls(
             params=p,
@@ -147,7 +148,7 @@ class DeltaModel:
         """Index in q (and v) of a one-dof joint."""
         try:
             return self._q_index[joint]
-        except KeyError as exc:
+        except (KeyError, TypeError) as exc:
             raise InvalidParameterError("joint", joint, f"one of {sorted(self._q_index)}") from exc
 
     def joint_values(self, q: ArrayLike) -> dict[str, float]:
@@ -210,7 +211,10 @@ class DeltaModel:
 
     def assemble_velocity(self, q: ArrayLike, dq_act: ArrayLike) -> Array:
         """The full velocity (21,) with J_c v = 0 at q whose motor part is dq_act [rad/s]."""
-        return self.passive_velocity_map(q) @ vector("dq_act", dq_act, 3, "rad/s")
+        g = self.passive_velocity_map(q)
+        dq = vector("dq_act", dq_act, 3, "rad/s")
+        with np.errstate(over="ignore", invalid="ignore"):
+            return _finite(g @ dq, "dq_act", dq_act, "the full velocity")
 
     def passive_velocity_map(self, q: ArrayLike) -> Array:
         """G (21, 3) with v = G dq_act for the closed-loop velocities at q."""
@@ -219,9 +223,12 @@ class DeltaModel:
         g = np.zeros((self.model.nv, 3))
         g[self.motor_v] = np.eye(3)
         try:
-            g[self.passive_v] = -np.linalg.solve(jc[:, self.passive_v], jc[:, self.motor_v])
+            with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+                g[self.passive_v] = -np.linalg.solve(jc[:, self.passive_v], jc[:, self.motor_v])
         except np.linalg.LinAlgError as exc:
             raise SingularityError(self.actuated(qf), "parallel", 0.0) from exc
+        if not np.isfinite(g).all():
+            raise SingularityError(self.actuated(qf), "parallel", 0.0)
         return g
 
     def actuated(self, q: ArrayLike) -> Array:
@@ -237,15 +244,19 @@ class DeltaModel:
     def platform_pose(self, q: ArrayLike) -> pin.SE3:
         """The platform frame's placement in the base frame."""
         pin.framesForwardKinematics(self.model, self.data, self._check_q(q))
-        return self.data.oMf[self.platform_frame].copy()
+        pose = self.data.oMf[self.platform_frame].copy()
+        _finite(pose.translation, "q", q, "the platform position")
+        return pose
 
     def closure_residual(self, q: ArrayLike) -> Array:
         """Position residuals (rod tip - platform ball) of the six closures [m], (6, 3)."""
         pin.framesForwardKinematics(self.model, self.data, self._check_q(q))
         of = self.data.oMf
-        return np.array(
-            [of[c.rod_frame].translation - of[c.ball_frame].translation for c in self._closures]
-        )
+        with np.errstate(over="ignore", invalid="ignore"):
+            res = np.array(
+                [of[c.rod_frame].translation - of[c.ball_frame].translation for c in self._closures]
+            )
+        return _finite(res, "q", q, "the closure residual")
 
     def closure_jacobian(self, q: ArrayLike) -> Array:
         """J_c (18, 21): d(residual)/dt = J_c v, base-frame axes, closure-major."""
@@ -253,13 +264,15 @@ class DeltaModel:
         pin.computeJointJacobians(m, d, self._check_q(q))
         pin.updateFramePlacements(m, d)
         world = pin.LOCAL_WORLD_ALIGNED
-        return np.vstack(
-            [
-                pin.getFrameJacobian(m, d, c.rod_frame, world)[:3]
-                - pin.getFrameJacobian(m, d, c.ball_frame, world)[:3]
-                for c in self._closures
-            ]
-        )
+        with np.errstate(over="ignore", invalid="ignore"):
+            jac = np.vstack(
+                [
+                    pin.getFrameJacobian(m, d, c.rod_frame, world)[:3]
+                    - pin.getFrameJacobian(m, d, c.ball_frame, world)[:3]
+                    for c in self._closures
+                ]
+            )
+        return _finite(jac, "q", q, "the closure Jacobian")
 
     def closure_drift(self, q: ArrayLike, v: ArrayLike) -> Array:
         """dJ_c/dt v (18,) [m/s^2]: the closures' relative acceleration at zero joint
@@ -268,19 +281,23 @@ class DeltaModel:
         pin.forwardKinematics(m, d, self._check_q(q), vector("v", v, m.nv), np.zeros(m.nv))
         pin.updateFramePlacements(m, d)
         world = pin.LOCAL_WORLD_ALIGNED
-        return np.concatenate(
+        drift = np.concatenate(
             [
                 pin.getFrameClassicalAcceleration(m, d, c.rod_frame, world).linear
                 - pin.getFrameClassicalAcceleration(m, d, c.ball_frame, world).linear
                 for c in self._closures
             ]
         )
+        if not all(np.isfinite(d.oMi[j].translation).all() for j in range(m.njoints)):
+            return _finite(np.full(1, np.nan), "q", q, "the joint placements")
+        return _finite(drift, "v", v, "dJ_c/dt v")
 
     def check_closed(self, q: ArrayLike, tolerance: float = 1e-9) -> float:
-        """Largest closure residual [m]; :class:`ClosureViolationError` above tolerance."""
+        """Largest closure residual [m]; :class:`ClosureViolationError` above tolerance [m]."""
+        tol = positive("tolerance", tolerance, "m")
         res = float(np.abs(self.closure_residual(q)).max())
-        if not res <= tolerance:
-            raise ClosureViolationError(res, tolerance)
+        if not res <= tol:
+            raise ClosureViolationError(res, tol)
         return res
 
     def _check_q(self, q: ArrayLike) -> Array:
@@ -316,15 +333,22 @@ class DeltaModel:
                 self.platform_joint
             ] + payload_inertia(payload)
             data = model.createData()
-        cms, cds = self.constraint_models, self._constraint_datas
-        v = cl.closed_loop_velocity(model, data, cms, cds, qf, dqa, self.motor_v)
-        a = cl.closed_loop_acceleration(model, data, cms, cds, qf, v, ddqa, self.motor_v)
         fext = (
             None if force is None else platform_wrench(model, data, qf, self.platform_joint, force)
         )
-        tau, lam = cl.constrained_inverse_dynamics(
-            model, data, cms, cds, qf, v, a, self.motor_v, fext
-        )
+        cms, cds = self.constraint_models, self._constraint_datas
+        given = {"dq": dq, "ddq": ddq, "force": force}
+        try:
+            v = cl.closed_loop_velocity(model, data, cms, cds, qf, dqa, self.motor_v)
+            a = cl.closed_loop_acceleration(model, data, cms, cds, qf, v, ddqa, self.motor_v)
+            tau, lam = cl.constrained_inverse_dynamics(
+                model, data, cms, cds, qf, v, a, self.motor_v, fext
+            )
+        except InvalidInputError as exc:
+            name = _OURS.get(exc.name)
+            if name is None:
+                raise
+            raise InvalidInputError(name, given[name], exc.valid) from exc
         pin.framesForwardKinematics(model, data, qf)
         forces = np.array(
             [
@@ -340,3 +364,24 @@ class DeltaModel:
         """:meth:`inverse_dynamics` at rest: the torques that hold motor angles q [rad] with
         ``payload`` and the external ``force`` on the platform."""
         return self.inverse_dynamics(q, np.zeros(3), np.zeros(3), payload, force)
+
+
+#: The closed-loop functions' names of the inputs of :meth:`DeltaModel.inverse_dynamics`.
+_OURS = {"v_actuated": "dq", "v": "dq", "a_actuated": "ddq", "a": "ddq", "fext": "force"}
+
+
+def _finite(result: Array, name: str, value: Any, what: str) -> Array:
+    if not np.isfinite(result).all():
+        raise InvalidInputError(name, value, f"too large: {what} overflows")
+    return result
+
+
+def _check_layout(model: pin.Model) -> None:
+    """The Delta's joints and platform frame are in ``model`` (a URDF of another robot is a
+    :class:`ModelFileError`, not a ``KeyError`` later)."""
+    joints = [NAMES.elbow(i, s, k) for i in CHAINS for s in ("a", "b") for k in (1, 2)]
+    missing = [j for j in (*joints, *PLATFORM_JOINTS) if not model.existJointName(j)]
+    if missing:
+        raise ModelFileError("urdf", f"not the Delta's tree: joints {missing} are missing")
+    if not model.existFrame(NAMES.platform):
+        raise ModelFileError("urdf", f"not the Delta's tree: no frame '{NAMES.platform}'")

@@ -1,4 +1,5 @@
-"""The Delta's geometric and inertial parameters (paper Tables I-II)."""
+"""The Delta's geometric and inertial parameters (paper Tables I-II), with the physical bounds
+every field must respect and the geometry the robot needs."""
 
 from __future__ import annotations
 
@@ -7,45 +8,58 @@ from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 from ..errors import InvalidParameterError
-from ..validation import non_negative, positive, real
+from ..validation import known_keys, real
 
-__all__ = ["DeltaParameters", "GRAVITY"]
+__all__ = ["DeltaParameters", "GRAVITY", "BOUNDS", "HOME_MIN_MEASURE", "as_params"]
 
 #: Standard gravity used by the paper [m/s^2] (Eq. 1: g = 9.81).
 GRAVITY = 9.81
 
-
-_UNITS = {
-    "L": "m",
-    "l": "m",
-    "Rb": "m",
-    "Rp": "m",
-    "rod_spacing": "m",
-    "m_p": "kg",
-    "m_a": "kg",
-    "m_fa": "kg",
-    "I_arm": "kg m^2",
-    "I_act": "kg m^2",
-    "L_c": "m",
-    "rod_radius": "m",
-    "q_min": "rad",
-    "q_max": "rad",
-    "g": "m/s^2",
+_LENGTH = (1e-3, 100.0, "m")
+_MASS = (1e-6, 1e4, "kg")
+_INERTIA = (0.0, 1e8, "kg m^2")
+#: The physical bounds of each field, (lowest, highest, unit), inclusive. L_c lies in
+#: (0, L] and I_arm is at least m_a L_c^2 besides (see :class:`DeltaParameters`).
+BOUNDS: dict[str, tuple[float, float, str]] = {
+    "L": _LENGTH,
+    "l": _LENGTH,
+    "Rb": _LENGTH,
+    "Rp": _LENGTH,
+    "rod_spacing": _LENGTH,
+    "m_p": _MASS,
+    "m_a": _MASS,
+    "m_fa": _MASS,
+    "I_arm": _INERTIA,
+    "I_act": _INERTIA,
+    "L_c": (0.0, 100.0, "m"),
+    "rod_radius": _LENGTH,
+    "q_min": (-math.pi, 0.0, "rad"),
+    "q_max": (0.0, math.pi, "rad"),
+    "g": (0.0, 1e3, "m/s^2"),
 }
-_POSITIVE = (
-    "L",
-    "l",
-    "Rb",
-    "Rp",
-    "rod_spacing",
-    "m_p",
-    "m_a",
-    "m_fa",
-    "I_arm",
-    "L_c",
-    "rod_radius",
-)
-_CHECKS = {name: positive for name in _POSITIVE} | {"I_act": non_negative, "g": non_negative}
+#: Open ends of :data:`BOUNDS` (home is q = 0, strictly inside the range; L_c > 0).
+_OPEN_LOW = frozenset({"L_c", "q_max"})
+_OPEN_HIGH = frozenset({"q_min"})
+
+#: Both singularity measures of the home pose (arms horizontal) must reach this (see
+#: :func:`~delta_pin.robot.kinematics.singularity_measures`): the robot is assembled there.
+HOME_MIN_MEASURE = 0.01
+
+
+def _bounded(name: str, value: Any) -> float:
+    lo, hi, unit = BOUNDS[name]
+    left = "(" if name in _OPEN_LOW else "["
+    right = ")" if name in _OPEN_HIGH else "]"
+    valid = f"a number in {left}{lo:g}, {hi:g}{right} {unit}"
+    try:
+        v = real(name, value, unit)
+    except InvalidParameterError:
+        raise InvalidParameterError(name, value, valid) from None
+    low_ok = v > lo if name in _OPEN_LOW else v >= lo
+    high_ok = v < hi if name in _OPEN_HIGH else v <= hi
+    if not (low_ok and high_ok):
+        raise InvalidParameterError(name, value, valid)
+    return v
 
 
 @dataclass(frozen=True)
@@ -83,7 +97,14 @@ class DeltaParameters:
             used by the workspace checks.
         g: gravity [m/s^2] (paper: 9.81).
 
-    Invalid values raise :class:`~delta_pin.errors.InvalidParameterError` naming the field.
+    Each field is a real number (Python, numpy or ``numbers.Real``) within its physical
+    bounds, :data:`BOUNDS` (lengths 1 mm to 100 m, masses 1 mg to 10 t, inertias up to
+    1e8 kg m^2, q_min in [-pi, 0), q_max in (0, pi], g in [0, 1000] m/s^2), and the
+    robot must exist: L_c in (0, L], I_arm >= m_a L_c^2, rod_radius < rod_spacing / 2,
+    |Rb + L - Rp| < l (the home pose, arms horizontal, assembles with the platform
+    below the base) and both singularity measures of the home pose >= ``HOME_MIN_MEASURE``.
+    Anything else raises :class:`~delta_pin.errors.InvalidParameterError` naming the field
+    (an unknown keyword names the valid ones).
     """
 
     L: float = 0.3
@@ -102,20 +123,27 @@ class DeltaParameters:
     q_max: float = 1.5707963267948966
     g: float = GRAVITY
 
+    def __new__(cls, *args: Any, **kwargs: Any) -> DeltaParameters:
+        names = tuple(BOUNDS)
+        if len(args) > len(names):
+            raise InvalidParameterError(
+                "DeltaParameters", args, f"at most {len(names)} values, in the order {names}"
+            )
+        known_keys("DeltaParameters", kwargs, names)
+        return super().__new__(cls)
+
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
             if f.name == "L_c" and value is None:
                 value = 0.5 * self.L  # L, checked first: fields are in order
-            check = _CHECKS.get(f.name, real)
-            object.__setattr__(self, f.name, check(f.name, value, _UNITS[f.name]))
-        if not self.q_min < 0.0 < self.q_max:
-            raise InvalidParameterError(
-                "q_min/q_max", (self.q_min, self.q_max), "need q_min < 0 < q_max (home is q = 0)"
-            )
+            object.__setattr__(self, f.name, _bounded(f.name, value))
+        self._check_geometry()
+
+    def _check_geometry(self) -> None:
         assert self.L_c is not None
-        if not 0.0 < self.L_c <= self.L:
-            raise InvalidParameterError("L_c", self.L_c, f"must be in (0, L={self.L}]")
+        if not self.L_c <= self.L:
+            raise InvalidParameterError("L_c", self.L_c, f"must be in (0, L={self.L:g}] m")
         if self.I_arm < self.m_a * self.L_c**2:
             raise InvalidParameterError(
                 "I_arm",
@@ -128,12 +156,24 @@ class DeltaParameters:
                 "rod_radius", self.rod_radius, f"must be < rod_spacing / 2 = {self.rod_spacing / 2}"
             )
         reach = self.Rb + self.L - self.Rp
-        if reach >= self.l:
+        if not abs(reach) < self.l:
             raise InvalidParameterError(
                 "l",
                 self.l,
-                f"must exceed Rb + L - Rp = {reach:.6g} m, else the platform cannot hang "
+                f"must exceed |Rb + L - Rp| = {abs(reach):.6g} m, else the platform cannot hang "
                 "below the base with the arms horizontal (home pose)",
+            )
+        serial, parallel = self.home_measures
+        if min(serial, parallel) < HOME_MIN_MEASURE:
+            kind = "serial (forearms in line with the arms)" if serial < parallel else (
+                "parallel (forearms nearly parallel)"
+            )  # fmt: skip
+            raise InvalidParameterError(
+                "l",
+                self.l,
+                f"the home pose (arms horizontal) is too close to a {kind} singularity: "
+                f"measures serial {serial:.3g}, parallel {parallel:.3g}, need both >= "
+                f"{HOME_MIN_MEASURE} (change l, or Rb + L - Rp = {reach:.6g} m)",
             )
 
     @classmethod
@@ -142,7 +182,8 @@ class DeltaParameters:
         return cls()
 
     def replace(self, **changes: Any) -> DeltaParameters:
-        """A copy with some fields changed (validated again)."""
+        """A copy with some fields changed (validated again; unknown names are refused)."""
+        known_keys("DeltaParameters.replace", changes, BOUNDS)
         if "L" in changes and "L_c" not in changes and self.L_c == 0.5 * self.L:
             changes["L_c"] = None
         return replace(self, **changes)
@@ -179,3 +220,28 @@ class DeltaParameters:
         """Platform height z0 [m] (< 0) with all arms horizontal (q = 0)."""
         reach = self.Rb + self.L - self.Rp
         return -math.sqrt(self.l**2 - reach**2)
+
+    @property
+    def home_measures(self) -> tuple[float, float]:
+        """The serial and parallel singularity measures at home (q = 0), closed form: with
+        s = (Rb + L - Rp) / l and c = sqrt(1 - s^2), serial c and parallel 3 sqrt(3)/2 s^2 c."""
+        s = (self.Rb + self.L - self.Rp) / self.l
+        c = math.sqrt(max(0.0, 1.0 - s * s))
+        return c, 1.5 * math.sqrt(3.0) * s * s * c
+
+    @property
+    def size(self) -> float:
+        """Rb + L + l + Rp [m]: no platform position is farther from the base centre."""
+        return self.Rb + self.L + self.l + self.Rp
+
+
+def as_params(value: Any) -> DeltaParameters:
+    """``value`` if it is a :class:`DeltaParameters`, the paper's robot for ``None``."""
+    if value is None:
+        return _PAPER
+    if not isinstance(value, DeltaParameters):
+        raise InvalidParameterError("params", value, "a DeltaParameters or None")
+    return value
+
+
+_PAPER = DeltaParameters()

@@ -11,7 +11,7 @@ import numpy as np
 from ..typing import Array
 from .generated import header, number
 from .naming import CHAINS, NAMES, SIDES
-from .parameters import DeltaParameters
+from .parameters import DeltaParameters, as_params
 
 __all__ = ["named_poses", "disabled_collision_pairs", "srdf_string"]
 
@@ -20,7 +20,7 @@ def named_poses(params: DeltaParameters | None = None) -> dict[str, Array]:
     """The SRDF's named platform positions [m]: ``home`` (arms horizontal, q = 0), ``pick`` and
     ``place`` (0.3 m apart along x at z = -0.70 m for the paper's robot, as the default cycle;
     scaled with L + l for other sizes)."""
-    p = DeltaParameters.paper() if params is None else params
+    p = as_params(params)
     s = (p.L + p.l) / (0.3 + 0.624)
     return {
         "home": np.array([0.0, 0.0, p.home_height]),
@@ -50,7 +50,7 @@ def srdf_string(
     """The SRDF text: each configuration ({joint: value [rad or m]}) as a ``group_state`` of
     group ``all``, the motors' ``<rotor_params>`` (rotor inertia I_act [kg m^2] as ``mass``,
     gear ratio 1: Pinocchio's armature is mass * gear_ratio^2) and the ignored pairs."""
-    p = DeltaParameters.paper() if params is None else params
+    p = as_params(params)
     sub = ET.SubElement
     root = ET.Element("robot", name="delta")
     root.append(ET.Comment(" " + "\n     ".join(header(p)) + " "))

@@ -34,7 +34,7 @@ from .bodies import (
 )
 from .generated import header
 from .naming import AZIMUTHS, CHAINS, NAMES, PLATFORM_JOINTS, SIDES
-from .parameters import DeltaParameters
+from .parameters import DeltaParameters, as_params
 
 __all__ = ["MUJOCO_COMPILER", "build_urdf", "urdf_string"]
 
@@ -61,7 +61,7 @@ def _vec(values: object) -> str:
 
 def build_urdf(params: DeltaParameters | None = None, name: str = "delta") -> ET.Element:
     """The URDF document (``<robot>``) of the Delta with ``params`` (default: the paper's)."""
-    p = DeltaParameters.paper() if params is None else params
+    p = as_params(params)
     n = NAMES
     sub = ET.SubElement
     root = ET.Element("robot", name=name)

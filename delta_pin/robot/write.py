@@ -8,7 +8,7 @@ from ..errors import ModelFileError
 from ..files import write_text_atomic
 from .closures import closures_yaml
 from .model import DeltaModel
-from .parameters import DeltaParameters
+from .parameters import DeltaParameters, as_params
 from .srdf import disabled_collision_pairs, named_poses, srdf_string
 from .urdf import urdf_string
 
@@ -23,7 +23,7 @@ def write_description(
     The SRDF's named configurations are assembled with Pinocchio from the URDF just
     written. Each file is written to a temporary name and renamed (no half-written file).
     """
-    p = DeltaParameters.paper() if params is None else params
+    p = as_params(params)
     out = Path(out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)

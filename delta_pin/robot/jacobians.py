@@ -1,0 +1,228 @@
+"""Velocity-level kinematics of the Delta: singularity measures, the Jacobian J (the paper's
+"J_inv", Eq. 3-4, 11), its inverse and time derivative, joint velocities and accelerations.
+
+Every function takes one state (3,) or a batch (N, 3) and returns finite numbers of the
+matching shape, or raises a :class:`~delta_pin.errors.DeltaError`: velocities or
+accelerations so large that the result overflows are refused naming the input.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..errors import InvalidInputError, SingularityError
+from ..typing import Array
+from .kinematics_one import SINGULAR_TOL, terms_one
+from .parameters import DeltaParameters, as_params
+from .positions import (
+    _Z,
+    _ZERO3,
+    _as_batch,
+    _out,
+    _refuse_far,
+    chain_axes,
+    elbow_positions,
+    forward_kinematics,
+)
+
+__all__ = [
+    "SingularityMeasures",
+    "singularity_measures",
+    "jacobian",
+    "inverse_jacobian",
+    "jacobian_derivative",
+    "joint_velocity",
+    "joint_acceleration",
+]
+
+#: A given platform position x must put each ball point at l (1 +- X_TOLERANCE) from its
+#: elbow to count as the position of q.
+X_TOLERANCE = 1e-6
+
+
+class SingularityMeasures(NamedTuple):
+    """Normalised distances from singularity, each in [0, 1] (0 = singular).
+
+    serial: per chain |n_i . dA_i/dq_i| / (l L), shape (3,) or (N, 3).
+    parallel: |det [n_1 n_2 n_3]| / l^3, shape () or (N,).
+    """
+
+    serial: Array
+    parallel: Array
+
+
+def _geometry(qb: Array, xb: Array, p: DeltaParameters) -> tuple[Array, Array, Array]:
+    """n_i = P_i - A_i (N, 3, 3), dA_i/dq_i (N, 3, 3), d2A_i/dq_i^2 (N, 3, 3)."""
+    u, _ = chain_axes()
+    a = elbow_positions(qb, p)
+    n = xb[:, None, :] + p.Rp * u[None] - a
+    s, c = np.sin(qb)[:, :, None], np.cos(qb)[:, :, None]
+    da = -p.L * s * u[None] - p.L * c * _Z
+    dda = -p.L * c * u[None] + p.L * s * _Z
+    return n, da, dda
+
+
+def _positions(qb: Array, x: ArrayLike | None, p: DeltaParameters, single: bool) -> Array:
+    """The platform positions of qb: FK, or the given x checked against qb."""
+    if x is None:
+        xb = forward_kinematics(qb, p)
+        return xb[None] if xb.ndim == 1 else xb
+    xb, _ = _as_batch(x, "x")
+    if xb.shape != qb.shape:
+        raise InvalidInputError("x", xb, f"one position per row of q, shape {qb.shape}")
+    _refuse_far(xb, p, single)
+    u, _ = chain_axes()
+    length = np.linalg.norm(xb[:, None, :] + p.Rp * u[None] - elbow_positions(qb, p), axis=2)
+    off = (np.abs(length - p.l) > X_TOLERANCE * p.l).any(axis=1)
+    if off.any():
+        k = int(np.argmax(off))
+        where = "" if single else f" (batch index {k})"
+        raise InvalidInputError(
+            "x",
+            xb[k],
+            f"the platform position of q{where}: its forearms would be "
+            f"{np.array2string(length[k], precision=6)} m long, not l = {p.l:g} m",
+        )
+    return xb
+
+
+def singularity_measures(
+    q: ArrayLike, params: DeltaParameters | None = None, x: ArrayLike | None = None
+) -> SingularityMeasures:
+    """The serial and parallel singularity measures at q (X from FK unless given; a given X
+    must be the platform position of q)."""
+    p = as_params(params)
+    qb, single = _as_batch(q, "q")
+    xb = _positions(qb, x, p, single)
+    n, da, _ = _geometry(qb, xb, p)
+    serial = np.abs(np.einsum("nij,nij->ni", n, da)) / (p.l * p.L)
+    parallel = np.abs(np.linalg.det(n)) / p.l**3
+    if single:
+        return SingularityMeasures(serial[0], parallel[0])
+    return SingularityMeasures(serial, parallel)
+
+
+def _check_singular(qb: Array, jq: Array, jx: Array, p: DeltaParameters, single: bool) -> None:
+    serial = np.abs(jq) / (p.l * p.L)
+    parallel = np.abs(np.linalg.det(jx)) / p.l**3
+    bad_s = (serial < SINGULAR_TOL).any(axis=1)
+    if bad_s.any():
+        k = int(np.argmax(bad_s))
+        raise SingularityError(qb[k], "serial", float(serial[k].min()), None if single else k)
+    bad_p = parallel < SINGULAR_TOL
+    if bad_p.any():
+        k = int(np.argmax(bad_p))
+        raise SingularityError(qb[k], "parallel", float(parallel[k]), None if single else k)
+
+
+def _jacobian_parts(
+    q: ArrayLike, p: DeltaParameters, x: ArrayLike | None
+) -> tuple[Array, Array, Array, Array, Array, bool]:
+    qb, single = _as_batch(q, "q")
+    xb = _positions(qb, x, p, single)
+    n, da, _ = _geometry(qb, xb, p)
+    jx = n  # rows n_i^T: Jx Xdot = Jq qdot
+    jq = np.einsum("nij,nij->ni", n, da)
+    _check_singular(qb, jq, jx, p, single)
+    return qb, xb, jx, jq, da, single
+
+
+def _rates(name: str, value: ArrayLike, n: int) -> Array:
+    """A velocity-like input: one row (3,) for every state, or one per state (n, 3)."""
+    vb, _ = _as_batch(value, name)
+    if vb.shape[0] not in (1, n):
+        raise InvalidInputError(name, vb, f"one row (3,) or one per state, shape ({n}, 3)")
+    return np.broadcast_to(vb, (n, 3))
+
+
+def _finite(result: Array, name: str, value: ArrayLike, what: str) -> Array:
+    if not np.isfinite(result).all():
+        raise InvalidInputError(name, value, f"too large: {what} overflows")
+    return result
+
+
+def jacobian(
+    q: ArrayLike, params: DeltaParameters | None = None, x: ArrayLike | None = None
+) -> Array:
+    """J(q) with dX/dt = J dq/dt [m/rad], shape (3, 3) or (N, 3, 3).
+
+    This is the paper's "J_inv" (Eq. 3-4, 11). From n_i . (dX/dt - dA_i/dq_i dq_i/dt) = 0,
+    J = Jx^-1 Jq with Jx rows n_i = P_i - A_i and Jq = diag(n_i . dA_i/dq_i).
+    Raises :class:`SingularityError` near a serial or parallel singularity.
+    ``x`` (the platform position for these q) skips the FK when already known.
+    """
+    p = as_params(params)
+    if x is None:
+        qb, single = _as_batch(q, "q")
+        if single:  # the lean float path (same checks, same thresholds)
+            return np.array(terms_one(qb[0], _ZERO3, p)[0])
+    _, _, jx, jq, _, single = _jacobian_parts(q, p, x)
+    jac = np.asarray(np.linalg.solve(jx, jq[:, :, None] * np.eye(3)[None]), dtype=np.float64)
+    return _out(jac, single)
+
+
+def inverse_jacobian(
+    q: ArrayLike, params: DeltaParameters | None = None, x: ArrayLike | None = None
+) -> Array:
+    """J^-1 with dq/dt = J^-1 dX/dt [rad/m]: Jq^-1 Jx. Shape (3, 3) or (N, 3, 3)."""
+    p = as_params(params)
+    _, _, jx, jq, _, single = _jacobian_parts(q, p, x)
+    return _out(jx / jq[:, :, None], single)
+
+
+def jacobian_derivative(
+    q: ArrayLike,
+    dq: ArrayLike,
+    params: DeltaParameters | None = None,
+    x: ArrayLike | None = None,
+) -> Array:
+    """dJ/dt [m/rad/s] along (q, dq), shape (3, 3) or (N, 3, 3); ``dq`` [rad/s] one row or
+    one per state.
+
+    Differentiating Jx J = Jq: dJ/dt = Jx^-1 (dJq/dt - dJx/dt J) with
+    dn_i/dt = dX/dt - dA_i/dq_i dq_i and
+    dJq_ii/dt = dn_i/dt . dA_i/dq_i + n_i . d2A_i/dq_i^2 dq_i.
+    """
+    p = as_params(params)
+    qb, xb, jx, jq, da, single = _jacobian_parts(q, p, x)
+    dqb = _rates("dq", dq, qb.shape[0])
+    _, _, dda = _geometry(qb, xb, p)
+    with np.errstate(over="ignore", invalid="ignore"):
+        jac = np.linalg.solve(jx, jq[:, :, None] * np.eye(3)[None])
+        xdot = np.einsum("nij,nj->ni", jac, dqb)
+        dn = xdot[:, None, :] - da * dqb[:, :, None]
+        djq = np.einsum("nij,nij->ni", dn, da) + np.einsum("nij,nij->ni", jx, dda) * dqb
+        rhs = djq[:, :, None] * np.eye(3)[None] - dn @ jac
+        out = np.linalg.solve(jx, rhs) if np.isfinite(rhs).all() else rhs
+    return _out(_finite(out, "dq", dq, "dJ/dt"), single)
+
+
+def joint_velocity(q: ArrayLike, xdot: ArrayLike, params: DeltaParameters | None = None) -> Array:
+    """dq/dt [rad/s] for a platform velocity dX/dt [m/s] (one row or one per state) at q."""
+    jinv = inverse_jacobian(q, params)
+    jinv_b = jinv[None] if jinv.ndim == 2 else jinv
+    xd = _rates("xdot", xdot, jinv_b.shape[0])
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = _finite(np.einsum("nij,nj->ni", jinv_b, xd), "xdot", xdot, "J^-1 dX/dt")
+    return out[0] if jinv.ndim == 2 else out
+
+
+def joint_acceleration(
+    q: ArrayLike, dq: ArrayLike, xddot: ArrayLike, params: DeltaParameters | None = None
+) -> Array:
+    """d2q/dt2 [rad/s^2] = J^-1 (d2X/dt2 - dJ/dt dq/dt) (inverting paper Eq. 11); ``dq``
+    [rad/s] and ``xddot`` [m/s^2] one row or one per state."""
+    jinv = inverse_jacobian(q, params)
+    jinv_b = jinv[None] if jinv.ndim == 2 else jinv
+    n = jinv_b.shape[0]
+    dqb, xdd = _rates("dq", dq, n), _rates("xddot", xddot, n)
+    djac = jacobian_derivative(q, dqb[0] if jinv.ndim == 2 else dqb, params)
+    djac_b = djac[None] if djac.ndim == 2 else djac
+    with np.errstate(over="ignore", invalid="ignore"):
+        drift = _finite(np.einsum("nij,nj->ni", djac_b, dqb), "dq", dq, "dJ/dt dq/dt")
+        rhs = _finite(xdd - drift, "xddot", xddot, "d2X/dt2 - dJ/dt dq/dt")
+        out = _finite(np.einsum("nij,nj->ni", jinv_b, rhs), "xddot", xddot, "d2q/dt2")
+    return out[0] if jinv.ndim == 2 else out
