@@ -169,3 +169,34 @@ def test_bad_inputs_raise_typed_errors(dm) -> None:
             m, m.createData(), dm.constraint_models, dm.create_constraint_datas(),
             dm.assemble(np.zeros(3)), np.zeros(3), [0, 0, 1],
         )  # fmt: skip
+
+
+@pytest.mark.parametrize("actuated", [[1.5, 2.0, 3.0], ["a", "b", "c"], [[0, 1, 2]], [], 7])
+def test_actuated_indices_are_integers(dm, actuated) -> None:
+    m = dm.model
+    with pytest.raises(InvalidParameterError, match="actuated"):
+        cl.closed_loop_velocity(
+            m, m.createData(), dm.constraint_models, dm.create_constraint_datas(),
+            dm.assemble(np.zeros(3)), np.zeros(3), actuated,
+        )  # fmt: skip
+
+
+def test_the_closed_loop_functions_name_what_overflows(dm) -> None:
+    m, d = dm.model, dm.model.createData()
+    cms, cds = dm.constraint_models, dm.create_constraint_datas()
+    q = dm.assemble(np.zeros(3))
+    v = dm.assemble_velocity(q, [1e200, 0.0, 0.0])
+    with pytest.raises(InvalidInputError) as info:
+        cl.constraint_drift(m, d, cms, q, v)
+    assert info.value.name == "v"
+    with pytest.raises(InvalidInputError) as info:
+        cl.closed_loop_acceleration(m, d, cms, cds, q, v, np.zeros(3), dm.motor_v)
+    assert info.value.name == "v"
+    with pytest.raises(InvalidInputError) as info:
+        cl.constrained_inverse_dynamics(m, d, cms, cds, q, v, np.zeros(21), dm.motor_v)
+    assert info.value.name == "v"
+    for tolerance in (-1.0, 0.0, "x", float("nan")):
+        with pytest.raises(InvalidParameterError, match="tolerance"):
+            cl.constrained_inverse_dynamics(
+                m, d, cms, cds, q, np.zeros(21), np.zeros(21), dm.motor_v, None, tolerance
+            )

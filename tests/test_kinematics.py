@@ -189,3 +189,133 @@ def test_workspace_sampler_respects_reachability() -> None:
     assert (kin.reachability(x) <= -0.05).all()
     assert kin.is_reachable(x).all()
     assert (x[:, 2] < 0).all()
+
+
+# ------------------------------------------------------- hostile inputs, by class
+
+
+def test_sample_workspace_gives_up_naming_the_condition() -> None:
+    """Bounded draws, then the condition that fails and the best value seen (issue 10.6)."""
+    with pytest.raises(InvalidParameterError) as info:
+        kin.sample_workspace(10, margin=0.999)
+    assert info.value.name == "margin"
+    assert "262144 candidates" in str(info.value)
+    assert "was 0.984" in str(info.value)  # the README's figure: the deepest point found
+    with pytest.raises(InvalidParameterError) as info:
+        kin.sample_workspace(10, margin=0.0, min_measure=0.99)
+    assert info.value.name == "min_measure" and "0.756" in str(info.value)
+    with pytest.raises(InvalidParameterError) as info:
+        kin.sample_workspace(3, DeltaParameters(q_min=-1e-9, q_max=1e-9))
+    assert info.value.name == "params" and "range" in str(info.value)
+    # a thin but feasible region is still sampled (acceptance about 1.6e-4)
+    x = kin.sample_workspace(3, margin=0.95)
+    assert (kin.reachability(x) <= -0.95).all()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"n": -1}, "n"),
+        ({"n": 2.5}, "n"),
+        ({"n": True}, "n"),
+        ({"n": 10**7}, "n"),
+        ({"n": 3, "margin": 1.0}, "margin"),
+        ({"n": 3, "margin": -0.1}, "margin"),
+        ({"n": 3, "margin": float("nan")}, "margin"),
+        ({"n": 3, "min_measure": 1.0}, "min_measure"),
+        ({"n": 3, "seed": -1}, "seed"),
+        ({"n": 3, "seed": "x"}, "seed"),
+        ({"n": 3, "seed": 1.5}, "seed"),
+    ],
+)
+def test_sample_workspace_refuses_bad_arguments(kwargs: dict, name: str) -> None:
+    with pytest.raises(InvalidParameterError) as info:
+        kin.sample_workspace(**kwargs)
+    assert info.value.name == name
+
+
+def test_far_points_are_out_of_reach_not_nan() -> None:
+    """Issue 10.7: IK of [1e308, 0, -1e308] was NaN."""
+    far = [1e308, 0.0, -1e308]
+    with pytest.raises(UnreachablePoseError) as info:
+        kin.inverse_kinematics(far)
+    assert info.value.chain == 1 and "farther than" in str(info.value)
+    with pytest.raises(UnreachablePoseError) as info:
+        kin.inverse_kinematics([[0.0, 0.0, -0.6], far])
+    assert info.value.index == 1
+    assert kin.is_reachable(far) is False
+    np.testing.assert_array_equal(kin.is_reachable([[0.0, 0.0, -0.6], far]), [True, False])
+    with pytest.raises(InvalidInputError) as info:
+        kin.reachability(far)
+    assert info.value.name == "x" and "1100.4" in str(info.value)
+    # inside the box the margin is a number, however far out: |x| / (2 L) to first order
+    edge = 0.999 * kin.far_limit()
+    m = kin.reachability([edge, 0.0, -edge])
+    assert np.isfinite(m).all() and m.min() > 1e3
+
+
+def test_forward_kinematics_one_checks_its_input() -> None:
+    for bad in ([np.nan, 0.0, 0.0], [0.0, 0.0], "abc", [[0.0, 0.0, 0.0]], [0.0, np.inf, 0]):
+        with pytest.raises(InvalidInputError) as info:
+            kin.forward_kinematics_one(bad)  # type: ignore[arg-type]
+        assert info.value.name == "q"
+    q = [0.1, 0.2, 0.3]
+    np.testing.assert_array_equal(kin.forward_kinematics_one(q), kin.forward_kinematics(q))
+    np.testing.assert_array_equal(
+        kin.forward_kinematics_one([0, 0, 0]), kin.forward_kinematics_one(np.zeros(3))
+    )
+    with pytest.raises(InvalidInputError) as info:
+        kin.terms_one([0.1, 0.2, 0.3], [1e200, 0.0, 0.0], P)
+    assert info.value.name == "dq"
+
+
+def test_coincident_sphere_centres_do_not_assemble() -> None:
+    """Chains 1 and 2 with Rb - Rp + L cos q = 0 and the same q: their sphere centres meet on
+    the axis and the platform position is not determined."""
+    qc = float(np.arccos(-(P.Rb - P.Rp) / P.L))
+    for q in ([qc, qc, 0.3], [[0.0, 0.0, 0.0], [qc, qc, 0.3]]):
+        with pytest.raises(AssemblyError, match="coincide"):
+            kin.forward_kinematics(q)
+
+
+def test_a_given_position_must_be_that_of_q() -> None:
+    q = kin.inverse_kinematics([0.05, 0.0, -0.6])
+    for fn in (kin.jacobian, kin.inverse_jacobian, kin.singularity_measures):
+        with pytest.raises(InvalidInputError) as info:
+            fn(q, None, [0.05, 0.0, -0.5])
+        assert info.value.name == "x" and "forearms" in str(info.value)
+        with pytest.raises(InvalidInputError):
+            fn(q, None, [1e308, 0.0, 0.0])
+    np.testing.assert_allclose(
+        kin.jacobian(q, None, [0.05, 0.0, -0.6]), kin.jacobian(q), rtol=0, atol=1e-12
+    )
+
+
+def test_rates_that_overflow_are_refused_naming_them() -> None:
+    q = kin.inverse_kinematics([0.05, 0.0, -0.6])
+    # dJ/dt is linear in dq: finite up to the largest floats for this robot
+    assert np.isfinite(kin.jacobian_derivative(q, [1.7e308, -1.7e308, 1.7e308])).all()
+    with pytest.raises(InvalidInputError) as info:
+        kin.joint_velocity(q, [1e308, 1e308, 1e308])
+    assert info.value.name == "xdot"
+    with pytest.raises(InvalidInputError) as info:
+        kin.joint_acceleration(q, [1e200, 0.0, 0.0], np.zeros(3))
+    assert info.value.name == "dq"
+    with pytest.raises(InvalidInputError) as info:
+        kin.joint_acceleration(q, np.zeros(3), [1e308, -1e308, 1e308])
+    assert info.value.name == "xddot"
+    qs = kin.inverse_kinematics(kin.sample_workspace(4, seed=2))
+    with pytest.raises(InvalidInputError) as info:
+        kin.joint_velocity(qs, np.zeros((2, 3)))
+    assert info.value.name == "xdot"
+    # one rate for every state is broadcast
+    np.testing.assert_allclose(
+        kin.joint_velocity(qs, [0.1, 0.0, 0.0]),
+        kin.joint_velocity(qs, np.tile([0.1, 0, 0], (4, 1))),
+    )
+
+
+def test_reachability_options_are_checked() -> None:
+    for kwargs in ({"margin": -0.1}, {"margin": 1.0}, {"joint_margin": -0.1}, {"margin": "x"}):
+        with pytest.raises(InvalidParameterError):
+            kin.is_reachable([0.0, 0.0, -0.6], **kwargs)  # type: ignore[arg-type]

@@ -258,7 +258,10 @@ def test_load_pinocchio_errors(tmp_path: Path) -> None:
         load_pinocchio(tmp_path / "missing.xml")
     bad = tmp_path / "bad.xml"
     bad.write_text("<mujoco><worldbody><body name='b'>")  # truncated
-    with pytest.raises(ModelFileError, match="Pinocchio cannot read it"):
+    with pytest.raises(ModelFileError, match="not a readable MJCF"):
+        load_pinocchio(bad)
+    bad.write_text("<mujoco>" + "<a>" * 5000 + "</a>" * 5000 + "</mujoco>")
+    with pytest.raises(ModelFileError, match="nested deeper"):  # Pinocchio's parser crashes
         load_pinocchio(bad)
 
 

@@ -234,3 +234,107 @@ def test_bad_inputs_raise_typed_errors(dm: DeltaModel, tmp_path: Path) -> None:
 def test_srdf_writer_formats_round_off_stably() -> None:
     text = srdf_string({"x": {"motor_1": 1e-18, "motor_2": 0.1}})
     assert 'value="0"' in text and 'value="0.1"' in text
+
+
+# ------------------------------------------------------- hostile inputs, by class
+
+
+def test_a_urdf_of_another_robot_is_a_model_file_error(tmp_path: Path) -> None:
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(
+        '<robot name="arm"><link name="base_link"/><link name="arm_1"/>'
+        '<joint name="motor_1" type="revolute"><parent link="base_link"/><child link="arm_1"/>'
+        '<axis xyz="0 1 0"/><limit effort="1" velocity="1" lower="-1" upper="1"/></joint>'
+        "</robot>"
+    )
+    yml = tmp_path / "arm.yaml"
+    yml.write_text("closed_loop: []\ntype: []\nname_mot: [motor_1]\n")
+    with pytest.raises(ModelFileError, match="total mass"):
+        DeltaModel.from_files(urdf, yml)
+    massive = tmp_path / "massive.urdf"
+    links = "".join(
+        f'<link name="l{k}"><inertial><mass value="{m}"/><inertia ixx="1" ixy="0" ixz="0" '
+        'iyy="1" iyz="0" izz="1"/></inertial></link>'
+        for k, m in enumerate([1.0, 0.19, 0.87, 0.84])  # base (dropped), m_p, 3 m_a, 3 m_fa
+    )
+    joints = "".join(
+        f'<joint name="motor_{k}" type="revolute"><parent link="l{k - 1}"/><child link="l{k}"/>'
+        '<axis xyz="0 1 0"/><limit effort="1" velocity="1" lower="-1" upper="1"/></joint>'
+        for k in (1, 2, 3)
+    )
+    massive.write_text(f'<robot name="arm">{links}{joints}</robot>')
+    with pytest.raises(ModelFileError, match="not the Delta"):
+        DeltaModel.from_files(massive, yml)
+    with pytest.raises(ModelFileError, match="rod_1a_tip"):  # the Delta's closures: no frames
+        DeltaModel.from_files(massive, model_files()["yaml"])
+    wrong = tmp_path / "wrong.urdf"
+    wrong.write_text(
+        model_files()["urdf"].read_text().replace('<mass value="0.14"', '<mass value="nan"', 1)
+    )
+    with pytest.raises(ModelFileError, match="total mass"):  # urdfdom reads nan as 0 kg
+        DeltaModel.from_files(wrong, model_files()["yaml"])
+
+
+def test_options_of_the_model_are_checked(dm: DeltaModel) -> None:
+    q = dm.assemble(np.zeros(3))
+    for tolerance in ("abc", -1.0, float("nan"), 0.0):
+        with pytest.raises(InvalidParameterError):
+            dm.check_closed(q, tolerance)  # type: ignore[arg-type]
+    for joint in (["motor_1"], None, 3):
+        with pytest.raises(InvalidParameterError):
+            dm.q_index(joint)  # type: ignore[arg-type]
+    for params in ("paper", {"L": 0.3}, 1.0):
+        with pytest.raises(InvalidParameterError, match="params"):
+            DeltaModel.load(params)  # type: ignore[arg-type]
+
+
+def test_inverse_dynamics_names_the_input_that_overflows(dm: DeltaModel) -> None:
+    q = kin.inverse_kinematics([0.05, -0.02, -0.65])
+    for dq, ddq, force, name in (
+        ([1e200, 0.0, 0.0], np.zeros(3), None, "dq"),
+        (np.zeros(3), np.zeros(3), [1e308, 1e308, 1e308], "force"),
+    ):
+        with pytest.raises(InvalidInputError) as info:
+            dm.inverse_dynamics(q, dq, ddq, force=force)
+        assert info.value.name == name, (dq, ddq, force, str(info.value))
+    # large but representable: finite torques, the closure forces balance the force
+    for ddq, force in (([1e307, -1e307, 1e307], None), (np.zeros(3), [0, 0, 0, 0, 0, 4.7e306])):
+        res = dm.inverse_dynamics(q, np.zeros(3), ddq, force=force)
+        assert np.isfinite(res.tau).all() and np.isfinite(res.closure_forces).all()
+    big = dm.statics(q, force=[0.0, 0.0, 1e290])
+    np.testing.assert_allclose(big.closure_forces.sum(axis=0)[2], -1e290, rtol=1e-9)
+
+
+def test_payloads_are_physical(dm: DeltaModel) -> None:
+    from delta_pin import Payload
+
+    q = kin.inverse_kinematics([0.0, 0.0, -0.65])
+    for payload in (
+        1e308,
+        -1.0,
+        Payload(1e308),
+        pin.Inertia(1.0, np.array([1e3, 0, 0]), np.eye(3)),
+    ):
+        with pytest.raises(InvalidParameterError) as info:
+            dm.statics(q, payload)
+        assert info.value.name == "payload"
+    held = dm.statics(q, 1e4)
+    np.testing.assert_allclose(held.closure_forces.sum(axis=0)[2], (1e4 + dm.params.m_p) * 9.81)
+
+
+def test_every_valid_robot_has_its_named_poses() -> None:
+    """The scaled pick and place of the paper's robot are out of reach of other shapes: they
+    are moved toward home until they are reachable (the paper's stay where they were)."""
+    paper = named_poses()
+    np.testing.assert_array_equal(paper["pick"], [-0.15, 0.0, -0.70])
+    np.testing.assert_array_equal(paper["place"], [0.15, 0.0, -0.70])
+    p = DeltaParameters(q_max=0.3)  # pick and place need 0.5 and 1.0 rad
+    s = (p.L + p.l) / (0.3 + 0.624)
+    assert not kin.is_reachable([-0.15 * s, 0.0, -0.70 * s], p)
+    poses = named_poses(p)
+    assert np.asarray(kin.is_reachable(np.stack([poses["pick"], poses["place"]]), p)).all()
+    pick, place = poses["pick"] - poses["home"], poses["place"] - poses["home"]
+    np.testing.assert_allclose(pick, place * [-1.0, 1.0, 1.0])  # moved by the same factor
+    other = DeltaModel.load(p)
+    for x in poses.values():
+        assert other.check_closed(other.assemble_from_position(x), 1e-12) <= 1e-12

@@ -98,6 +98,14 @@ def constraint_drift(
     a = 0, difference), R1 the first contact frame's orientation."""
     qf, vf = vector("q", q, model.nq), vector("v", v, model.nv)
     pin.forwardKinematics(model, data, qf, vf, np.zeros(model.nv))
+    with np.errstate(over="ignore", invalid="ignore"):
+        gamma = _drift(model, data, constraint_models)
+    return _finite(gamma, "v", v, "the constraint drift")
+
+
+def _drift(
+    model: pin.Model, data: pin.Data, constraint_models: pin.StdVec_RigidConstraintModel
+) -> Array:
     out = []
     for cm in constraint_models:
         if cm.type != pin.ContactType.CONTACT_3D:
@@ -113,9 +121,7 @@ def constraint_drift(
             world.append((data.oMi[joint] * placement).rotation @ acc)
         rotation = (data.oMi[cm.joint1_id] * cm.joint1_placement).rotation
         out.append(rotation.T @ (world[0] - world[1]))
-    with np.errstate(over="ignore", invalid="ignore"):
-        gamma = np.concatenate(out) if out else np.zeros(0)
-    return _finite(gamma, "v", v, "the constraint drift")
+    return np.concatenate(out) if out else np.zeros(0)
 
 
 def _complete(
@@ -203,17 +209,20 @@ def constrained_inverse_dynamics(
     if not np.isfinite(tree).all():
         _overflow(model, data, qf, vf, af, fext, "the joint efforts")
     jp = j[:, passive]
-    forces = np.linalg.lstsq(jp.T, tree[passive], rcond=None)[0]
-    residual = float(np.abs(jp.T @ forces - tree[passive]).max(initial=0.0))
-    if residual > tol * max(1.0, float(np.abs(tree).max())):
+    scale = max(1.0, float(np.abs(tree).max()))  # solved in units of the largest effort
+    unit = tree / scale
+    forces = np.linalg.lstsq(jp.T, unit[passive], rcond=None)[0]
+    residual = float(np.abs(jp.T @ forces - unit[passive]).max(initial=0.0))
+    if residual > tol:
         raise InvalidInputError(
             "actuated",
             act,
             f"these joints cannot produce the motion: the passive joints would need "
-            f"{residual:.3e} N m of effort",
+            f"{residual * scale:.3e} N m of effort",
         )
     with np.errstate(over="ignore", invalid="ignore"):
-        tau = tree[act] - j[:, act].T @ forces
+        tau = (unit[act] - j[:, act].T @ forces) * scale
+        forces = forces * scale
     if not (np.isfinite(tau).all() and np.isfinite(forces).all()):
         _overflow(model, data, qf, vf, af, fext, "the efforts and constraint forces")
     return ConstrainedInverseDynamics(tau, forces)

@@ -15,7 +15,8 @@ from typing import Any
 import pinocchio as pin
 import yaml
 
-from ..errors import ModelFileError
+from ..errors import InvalidParameterError, ModelFileError
+from ..validation import non_negative
 from .generated import header
 from .naming import NAMES
 from .parameters import DeltaParameters, as_params
@@ -44,23 +45,41 @@ def closures_yaml(params: DeltaParameters | None = None) -> str:
 
 
 def read_closures(path: str | Path) -> dict[str, Any]:
-    """The closures YAML file as a dictionary, its required keys checked
-    (:class:`ModelFileError` naming the file and the problem)."""
+    """The closures YAML file as a dictionary, its keys checked: ``closed_loop`` pairs of frame
+    names, one ``type`` name per pair, ``name_mot`` joint names, an optional
+    ``rotor_inertia`` {motor: finite number >= 0 [kg m^2]} (:class:`ModelFileError` naming
+    the file and the problem)."""
     path = Path(path)
     try:
         spec = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except (OSError, yaml.YAMLError) as exc:
-        raise ModelFileError(path, f"cannot read the closures: {exc}") from exc
+    except (OSError, ValueError, yaml.YAMLError, RecursionError) as exc:
+        raise ModelFileError(path, f"cannot read the closures: {str(exc)[:200]}") from None
     if not isinstance(spec, dict):
         raise ModelFileError(path, "expected a mapping with closed_loop, type and name_mot")
     for key in ("closed_loop", "type", "name_mot"):
         if key not in spec:
             raise ModelFileError(path, f"missing key '{key}'")
+        if not isinstance(spec[key], list):
+            raise ModelFileError(path, f"'{key}' must be a list")
     if len(spec["type"]) != len(spec["closed_loop"]):
         raise ModelFileError(path, "'type' must have one entry per 'closed_loop' pair")
     for k, pair in enumerate(spec["closed_loop"]):
-        if not (isinstance(pair, (list, tuple)) and len(pair) == 2):
+        names = isinstance(pair, list) and all(isinstance(n, str) for n in pair)
+        if not (names and len(pair) == 2):
             raise ModelFileError(path, f"closed_loop[{k}] must be a pair of frame names")
+    for key in ("type", "name_mot"):
+        for k, name in enumerate(spec[key]):
+            if not isinstance(name, str):
+                raise ModelFileError(path, f"{key}[{k}] must be a name, not {name!r}")
+    rotor = spec.get("rotor_inertia")
+    if rotor is not None:
+        if not isinstance(rotor, dict):
+            raise ModelFileError(path, "'rotor_inertia' must map motor names to numbers")
+        for name, value in rotor.items():
+            try:
+                non_negative(f"rotor_inertia.{name}", value, "kg m^2")
+            except InvalidParameterError as exc:
+                raise ModelFileError(path, str(exc)) from None
     return spec
 
 

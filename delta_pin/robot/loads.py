@@ -106,9 +106,12 @@ def platform_wrench(
     ``joint`` (the platform's) at configuration q; zero on every other joint."""
     valid = "3 or 6 finite numbers [N, N m]"
     try:
-        w = vector("force", force, 6 if np.shape(force) == (6,) else 3)
+        w = vector("force", force, 3)
     except InvalidInputError:
-        raise InvalidInputError("force", force, valid) from None
+        try:
+            w = vector("force", force, 6)
+        except InvalidInputError as exc:
+            raise InvalidInputError("force", exc.value, valid) from None
     pin.forwardKinematics(model, data, q)
     origin = data.oMi[joint]
     moment = w[3:] if w.size == 6 else np.zeros(3)

@@ -36,6 +36,7 @@ from .files import model_files
 from .generated import header, number
 from .naming import AZIMUTHS, CHAINS, NAMES, PLATFORM_JOINTS, SIDES
 from .parameters import DeltaParameters, as_params
+from .reading import check_xml, file_path
 
 __all__ = [
     "DEFAULT_TIMESTEP",
@@ -382,9 +383,10 @@ def load_pinocchio(
             return load_pinocchio(write_mjcf(Path(tmp) / "delta.xml", p), p, legacy)
     if path is None:
         path = model_files()["mjcf"]
-    path = Path(path)
+    path = file_path("path", path)
     if not path.is_file():
         raise ModelFileError(path, "no such file")
+    check_xml(path, "MJCF")
     constraints = pin.StdVec_RigidConstraintModel()
     try:
         if legacy:

@@ -86,6 +86,14 @@ class DeltaModel:
         if missing:
             raise ModelFileError("name_mot", f"motor joints {missing} not in the model")
         _check_layout(m)
+        if len(self.motor_joints) != 3 or len(self.closure_pairs) != len(NAMES.closures):
+            raise ModelFileError(
+                "closures",
+                f"not the Delta's closures: {len(self.motor_joints)} motors and "
+                f"{len(self.closure_pairs)} closures, expected 3 and {len(NAMES.closures)}",
+            )
+        if any(cm.type != pin.ContactType.CONTACT_3D for cm in self.constraint_models):
+            raise ModelFileError("closures", "the Delta's closures are ball joints (type 3d)")
         self.motor_q = np.array([m.joints[m.getJointId(j)].idx_q for j in self.motor_joints])
         self.motor_v = np.array([m.joints[m.getJointId(j)].idx_v for j in self.motor_joints])
         self.passive_v = np.setdiff1d(np.arange(m.nv), self.motor_v)

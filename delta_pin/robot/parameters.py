@@ -10,7 +10,7 @@ from typing import Any
 from ..errors import InvalidParameterError
 from ..validation import known_keys, real
 
-__all__ = ["DeltaParameters", "GRAVITY", "BOUNDS", "HOME_MIN_MEASURE", "as_params"]
+__all__ = ["DeltaParameters", "GRAVITY", "BOUNDS", "HOME_MIN_MEASURE", "as_params", "bound_text"]
 
 #: Standard gravity used by the paper [m/s^2] (Eq. 1: g = 9.81).
 GRAVITY = 9.81
@@ -46,11 +46,21 @@ _OPEN_HIGH = frozenset({"q_min"})
 HOME_MIN_MEASURE = 0.01
 
 
-def _bounded(name: str, value: Any) -> float:
+def _number(v: float) -> str:
+    return {math.pi: "pi", -math.pi: "-pi"}.get(v, f"{v:g}")
+
+
+def bound_text(name: str) -> str:
+    """The bounds of field ``name`` as an interval with its unit, e.g. ``[0.001, 100] m``."""
     lo, hi, unit = BOUNDS[name]
     left = "(" if name in _OPEN_LOW else "["
     right = ")" if name in _OPEN_HIGH else "]"
-    valid = f"a number in {left}{lo:g}, {hi:g}{right} {unit}"
+    return f"{left}{_number(lo)}, {_number(hi)}{right} {unit}"
+
+
+def _bounded(name: str, value: Any) -> float:
+    lo, hi, unit = BOUNDS[name]
+    valid = f"a number in {bound_text(name)}"
     try:
         v = real(name, value, unit)
     except InvalidParameterError:

@@ -2,19 +2,49 @@
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
+from os import PathLike
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
-from ..errors import ModelFileError
+from ..errors import InvalidParameterError, ModelFileError
 from ..validation import choice
 from .closures import build_constraints, read_closures
 from .mass_model import MASS_MODELS, MassModel, make_lumped
 from .parameters import DeltaParameters
 
-__all__ = ["PinocchioDescription", "read_description"]
+__all__ = ["MAX_XML_DEPTH", "PinocchioDescription", "check_xml", "file_path", "read_description"]
+
+#: Deepest element nesting of an XML description handed to Pinocchio (its SRDF and MJCF
+#: parsers recurse, and crash the interpreter on a file nested thousands deep); the Delta's
+#: files nest fewer than 15 levels.
+MAX_XML_DEPTH = 256
+
+
+def file_path(name: str, value: Any) -> Path:
+    """A path given as ``str`` or ``os.PathLike`` (else :class:`InvalidParameterError`)."""
+    if isinstance(value, (str, PathLike)) and str(value):
+        return Path(value)
+    raise InvalidParameterError(name, value, "a file path (str or os.PathLike)")
+
+
+def check_xml(path: Path, what: str) -> None:
+    """``path`` is a readable XML file nested at most :data:`MAX_XML_DEPTH` deep (else
+    :class:`ModelFileError`), so that Pinocchio's parsers can be given it."""
+    depth = deepest = 0
+    try:
+        for event, _ in ET.iterparse(path, events=("start", "end")):
+            depth += 1 if event == "start" else -1
+            deepest = max(deepest, depth)
+            if deepest > MAX_XML_DEPTH:
+                break
+    except (ET.ParseError, OSError, ValueError) as exc:
+        raise ModelFileError(path, f"not a readable {what} (XML): {exc}") from exc
+    if deepest > MAX_XML_DEPTH:
+        raise ModelFileError(path, f"nested deeper than {MAX_XML_DEPTH} levels: not a {what}")
 
 
 class PinocchioDescription(NamedTuple):
@@ -44,16 +74,28 @@ def read_description(
     removes its ignored collision pairs.
     """
     choice("mass_model", mass_model, MASS_MODELS)
-    urdf, closures = Path(urdf), Path(closures)
-    for path in (urdf, closures):
+    urdf, closures = file_path("urdf", urdf), file_path("closures", closures)
+    srdf = None if srdf is None else file_path("srdf", srdf)
+    for path in (urdf, closures, *(() if srdf is None else (srdf,))):
         if not path.is_file():
             raise ModelFileError(path, "no such file")
+    check_xml(urdf, "URDF")
+    if srdf is not None:
+        check_xml(srdf, "SRDF")
     try:
         model = pin.buildModelFromUrdf(str(urdf))
         visual = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.VISUAL)
         collision = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.COLLISION)
     except (RuntimeError, ValueError) as exc:
         raise ModelFileError(urdf, f"Pinocchio cannot read it: {exc}") from exc
+    _check_finite(model, urdf)
+    mass, expected = pin.computeTotalMass(model), params.m_p + 3.0 * (params.m_a + params.m_fa)
+    if not abs(mass - expected) <= 1e-9 * expected:
+        raise ModelFileError(
+            urdf,
+            f"its total mass is {mass:.9g} kg, the parameters' m_p + 3 (m_a + m_fa) = "
+            f"{expected:.9g} kg: the files were made from other parameters",
+        )
     spec = read_closures(closures)
     model.gravity = pin.Motion(np.array([0.0, 0.0, -params.g, 0.0, 0.0, 0.0]))
     pairs = tuple((str(a), str(b)) for a, b in spec["closed_loop"])
@@ -68,7 +110,7 @@ def read_description(
         make_lumped(model, params)
     collision.addAllCollisionPairs()
     if srdf is not None:
-        _read_srdf(model, collision, Path(srdf))
+        _read_srdf(model, collision, srdf)
     return PinocchioDescription(
         model, visual, collision, constraints, tuple(spec["name_mot"]), pairs
     )
@@ -94,3 +136,22 @@ def _read_srdf(model: pin.Model, collision: pin.GeometryModel, srdf: Path) -> No
             srdf,
             f"its rotor parameters give the armature {from_srdf}, the closures file {armature}",
         )
+
+
+def _check_finite(model: pin.Model, path: Path) -> None:
+    """Every inertia, joint placement and frame placement of ``model`` is finite, every mass
+    >= 0 (a URDF may write ``nan``; Pinocchio takes it)."""
+    for jid in range(model.njoints):
+        ine = model.inertias[jid]
+        if not (np.isfinite(ine.matrix()).all() and ine.mass >= 0.0):
+            raise ModelFileError(
+                path, f"joint '{model.names[jid]}' carries a non-finite or negative inertia"
+            )
+        if not np.isfinite(model.jointPlacements[jid].homogeneous).all():
+            raise ModelFileError(path, f"joint '{model.names[jid]}' has a non-finite placement")
+    for frame in model.frames:
+        if not np.isfinite(frame.placement.homogeneous).all():
+            raise ModelFileError(path, f"frame '{frame.name}' has a non-finite placement")
+    limits = (model.lowerPositionLimit, model.upperPositionLimit, model.velocityLimit)
+    if any(np.isnan(np.asarray(lim)).any() for lim in limits):
+        raise ModelFileError(path, "a joint limit is not a number")

@@ -12,6 +12,7 @@ from ..typing import Array
 from .generated import header, number
 from .naming import CHAINS, NAMES, SIDES
 from .parameters import DeltaParameters, as_params
+from .positions import is_reachable
 
 __all__ = ["named_poses", "disabled_collision_pairs", "srdf_string"]
 
@@ -19,14 +20,26 @@ __all__ = ["named_poses", "disabled_collision_pairs", "srdf_string"]
 def named_poses(params: DeltaParameters | None = None) -> dict[str, Array]:
     """The SRDF's named platform positions [m]: ``home`` (arms horizontal, q = 0), ``pick`` and
     ``place`` (0.3 m apart along x at z = -0.70 m for the paper's robot, as the default cycle;
-    scaled with L + l for other sizes)."""
+    scaled with L + l for other sizes). Where the robot does not reach both of those, both
+    are moved toward home by the same factor, halved until it does (home is always
+    reachable), so every valid robot has its three poses."""
     p = as_params(params)
     s = (p.L + p.l) / (0.3 + 0.624)
-    return {
-        "home": np.array([0.0, 0.0, p.home_height]),
-        "pick": np.array([-0.15 * s, 0.0, -0.70 * s]),
-        "place": np.array([0.15 * s, 0.0, -0.70 * s]),
-    }
+    home = np.array([0.0, 0.0, p.home_height])
+    targets = np.array([[-0.15 * s, 0.0, -0.70 * s], [0.15 * s, 0.0, -0.70 * s]])
+    factor = 1.0
+    for _ in range(_HALVINGS):
+        poses = home + factor * (targets - home)
+        if np.asarray(is_reachable(poses, p)).all():
+            break
+        factor *= 0.5
+    else:
+        poses = np.stack([home, home])
+    return {"home": home, "pick": poses[0], "place": poses[1]}
+
+
+#: Most halvings of the pick and place offsets from home (then both are home).
+_HALVINGS = 60
 
 
 def disabled_collision_pairs() -> list[tuple[str, str, str]]:
