@@ -51,7 +51,7 @@ NOT_HOSTILE = {"--plant-dt": ("1e-9", "1e-320", "-6e-1")}
 #: Hostile values whose fix is in another part of the package (issue 10), left out here
 #: until it is merged: kinematics overflows at 1e308 (item 7, robot/), a truncated run
 #: file is a BadZipFile (item 5, sim/record.py). Empty this once they are in.
-AWAITING_OTHER_FIXES = {"--x": ("1e308",), "--q": ("1e308",), "result": ("trunc.npz",)}
+AWAITING_OTHER_FIXES: dict[str, tuple[str, ...]] = {}
 #: Values that let a command go on (cheap ones: the tiny cycle, few points).
 VALID = {
     "--duration": ("0.05", "0.1"),

@@ -22,7 +22,7 @@ from ..robot.model import MASS_MODELS, MassModel
 from ..robot.parameters import DeltaParameters
 from ..trajectory.cycle import CartesianTrajectory, default_cycle
 from ..typing import Array
-from ..validation import choice, positive_int
+from ..validation import allocation, choice, positive_int
 from .full_plant import FullPlant
 from .paper_model import PaperModel
 
@@ -94,6 +94,9 @@ def compare_models(
     p = DeltaParameters.paper() if params is None else params
     choice("mass_model", mass_model, MASS_MODELS)
     n_points = positive_int("n_points", n_points)
+    # one full plant solve and a few 3x3 matrices a point: about 1 kB each
+    allocation("n_points", n_points, n_points, 1000.0)
+    seed = positive_int("seed", seed, minimum=0)
     paper = PaperModel(p)
     plant = FullPlant(params=p, mass_model=mass_model)
     if payload:
