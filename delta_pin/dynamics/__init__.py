@@ -1,6 +1,6 @@
-"""Dynamics: the paper's simplified model, the plants (simplified, full closed-loop, MuJoCo),
-the integration schemes and the constrained integrator, payload, friction and encoders, and
-the model comparison."""
+"""Dynamics: the paper's simplified model and the full closed-loop one in joint space, the
+plants (simplified, full closed-loop, MuJoCo), the integration schemes and the constrained
+integrator, payload, friction and encoders, and the model comparison."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ from .base import Plant
 from .comparison import ModelComparison, compare_models
 from .encoder import Encoder
 from .friction import Friction
+from .full_model import FullModel
 from .full_plant import FullPlant
 from .integrator import ConstrainedIntegrator
 from .paper_model import PaperModel
@@ -16,6 +17,7 @@ from .simplified_plant import SimplifiedPlant
 
 __all__ = [
     "PaperModel",
+    "FullModel",
     "Plant",
     "FullPlant",
     "SimplifiedPlant",

@@ -15,8 +15,12 @@ Format (every table optional; units in the knob names)::
     encoder.bits = 17                # dotted keys are knobs of a group
 
     [grid]                           # the Cartesian product of these lists
-    controller = ["pd", "pd-bsnn"]
+    speed_scale = [1.0, 2.0]
     controller_options.kp = [800.0, 1045.0]
+    variants = [                     # one axis whose values set several knobs together
+        { controller = "pd" },
+        { controller = "pd-bsnn", controller_options.order = 2 },
+    ]
 
     [random]                         # `samples` seeded draws for every grid point
     samples = 8
@@ -26,23 +30,35 @@ Format (every table optional; units in the knob names)::
 
 Distributions: ``uniform = [lo, hi]``, ``loguniform = [lo, hi]`` (lo > 0),
 ``normal = [mean, std]``, ``integers = [lo, hi]`` (both included), ``choice = [v, ...]``.
-The number of cases is the product of the grid's lengths times ``samples``.
+The number of cases is the product of the grid's lengths times ``samples``; an array of
+tables (``[[grid]]``, each a product as above) is the union of their products, in order.
+``variants`` is the grid's one reserved key: a list of tables, each a set of knob values
+applied together (e.g. a controller with the model it uses), so that a product need not
+hold combinations that mean nothing; a knob set in a variant is set nowhere else.
 """
 
 from __future__ import annotations
 
-import difflib
 import math
 import sys
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ..errors import DeltaError, SweepSpecError
-from .knobs import GROUPS, KNOBS, MODEL_ERROR_FIELDS, check_value, is_knob
+from ..errors import SweepSpecError
+from .entries import (
+    VARIANTS,
+    checked,
+    flatten,
+    grid_table,
+    integer,
+    known,
+    table_of,
+)
+from .knobs import KNOBS
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -57,6 +73,8 @@ __all__ = [
     "DEFAULT_MAX_CASES",
     "MAX_CASES_CEILING",
     "DISTRIBUTIONS",
+    "VARIANTS",
+    "limit_samples",
 ]
 
 #: Largest number of cases a spec may describe unless its ``max_cases`` says more.
@@ -69,8 +87,6 @@ DISTRIBUTIONS: tuple[str, ...] = ("uniform", "loguniform", "normal", "integers",
 _TOP = {"sweep", "base", "grid", "random"}
 _SWEEP_KEYS = {"name", "description", "max_cases", "save_runs"}
 _RANDOM_KEYS = {"samples", "seed"}
-#: First components of dotted knob names: a table under one of these is a namespace.
-_PREFIXES = frozenset({n.partition(".")[0] for n in KNOBS if "." in n} | set(GROUPS))
 
 
 @dataclass(frozen=True)
@@ -122,15 +138,29 @@ class SweepSpec:
     source: Path | None = None
     folder: Path = field(default_factory=Path.cwd)
     raw: dict[str, Any] = field(default_factory=dict)
+    more_grids: tuple[dict[str, tuple[Any, ...]], ...] = ()
+    grid_samples: tuple[int, ...] = ()
+
+    def samples_of(self, index: int) -> int:
+        """How many random samples the ``index``-th grid runs: ``samples``, or the first
+        ``grid_samples[index]`` of them (:func:`limit_samples`); 1 without random knobs."""
+        if not self.random:
+            return 1
+        return self.grid_samples[index] if self.grid_samples else self.samples
+
+    @property
+    def grids(self) -> tuple[dict[str, tuple[Any, ...]], ...]:
+        """The products whose union is the sweep: ``grid``, then those of a ``[[grid]]``."""
+        return (self.grid, *self.more_grids)
 
     @property
     def n_cases(self) -> int:
-        """Product of the grid's lengths, times ``samples`` when there are random knobs."""
-        return _count(self.grid, self.samples if self.random else 1)
+        """The grids' products summed, times ``samples`` when there are random knobs."""
+        return sum(_count(g, self.samples_of(i)) for i, g in enumerate(self.grids))
 
     @property
     def grid_points(self) -> int:
-        return _count(self.grid, 1)
+        return sum(_count(g, 1) for g in self.grids)
 
     def to_dict(self) -> dict[str, Any]:
         """The spec in its file structure, JSON-ready (flat dotted keys), for the manifest."""
@@ -144,10 +174,38 @@ class SweepSpec:
             "base": dict(self.base),
             "grid": {k: list(v) for k, v in self.grid.items()},
         }
+        if self.more_grids:
+            out["grid"] = [{k: list(v) for k, v in g.items()} for g in self.grids]
         if self.random:
             out["random"] = {"samples": self.samples, "seed": self.seed}
             out["random"].update({k: d.to_dict() for k, d in self.random.items()})
+        if self.grid_samples:
+            out["sweep"]["grid_samples"] = list(self.grid_samples)
         return out
+
+
+def limit_samples(spec: SweepSpec, counts: Sequence[int]) -> SweepSpec:
+    """``spec`` running only the first N random samples of every grid point: one N per grid
+    (``[[grid]]`` table), the last repeated; each N from 1 to ``samples``. The cases are
+    the full spec's first draws (same case ids), e.g. a pilot of a Monte Carlo or a smaller
+    share for the costly controllers.
+
+    Raises:
+        SweepSpecError: a spec without random knobs, or an N out of range.
+    """
+    if not spec.random:
+        raise SweepSpecError("--samples", "the spec has no [random] knobs", spec.n_cases)
+    ns = [int(n) for n in counts]
+    if not ns or any(not 1 <= n <= spec.samples for n in ns) or len(ns) > len(spec.grids):
+        raise SweepSpecError(
+            "--samples",
+            f"{list(counts)}: one to {len(spec.grids)} counts (one per grid), each from 1 to "
+            f"samples = {spec.samples}",
+            spec.n_cases,
+            spec.source,
+        )
+    ns += [ns[-1]] * (len(spec.grids) - len(ns))
+    return replace(spec, grid_samples=tuple(ns))
 
 
 def _count(grid: Mapping[str, Any], samples: int) -> int:
@@ -191,35 +249,25 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
 
     if not isinstance(data, Mapping):
         raise fail("top level", "must be a table")
-    _known("", data, _TOP, fail)
-    sweep = _table(data, "sweep", fail)
-    _known("sweep", sweep, _SWEEP_KEYS, fail)
-    base_raw = _flatten(_table(data, "base", fail), "base", fail)
-    grid_raw = _flatten(_table(data, "grid", fail), "grid", fail)
-    rnd = dict(_table(data, "random", fail))
+    known("", data, _TOP, fail)
+    sweep = table_of(data, "sweep", fail)
+    known("sweep", sweep, _SWEEP_KEYS, fail)
+    base_raw = flatten(table_of(data, "base", fail), "base", fail)
+    grid_value = data.get("grid", {})
+    if isinstance(grid_value, list):  # [[grid]]: a union of products
+        if not grid_value or not all(isinstance(g, Mapping) for g in grid_value):
+            raise fail("grid", "a table ([grid]) or a non-empty array of tables ([[grid]])")
+        tables = [(f"grid[{i}]", g) for i, g in enumerate(grid_value)]
+    else:
+        tables = [("grid", table_of(data, "grid", fail))]
+    rnd = dict(table_of(data, "random", fail))
     meta = {k: rnd.pop(k) for k in _RANDOM_KEYS if k in rnd}
-    rand_raw = _flatten(rnd, "random", fail)
-
-    for name in grid_raw:
-        if name in base_raw:
-            raise fail(f"grid.{name}", "also set in [base]; set a knob in one place")
+    rand_raw = flatten(rnd, "random", fail)
     for name in rand_raw:
-        for other, table in (("base", base_raw), ("grid", grid_raw)):
-            if name in table:
-                raise fail(f"random.{name}", f"also set in [{other}]; set a knob in one place")
-
-    base = {name: _checked(f"base.{name}", name, v, fail) for name, v in base_raw.items()}
-    grid: dict[str, tuple[Any, ...]] = {}
-    for name, values in grid_raw.items():
-        where = f"grid.{name}"
-        if not isinstance(values, list):
-            raise fail(where, "a list of values (a single value belongs in [base])")
-        if not values:
-            raise SweepSpecError(where, "an empty list: the grid has no case", 0, src)
-        clean = [_checked(f"{where}[{i}]", name, v, fail) for i, v in enumerate(values)]
-        if len({_freeze(v) for v in clean}) != len(clean):
-            raise fail(where, f"repeated values in {values!r}: each case would run twice")
-        grid[name] = tuple(clean)
+        if name in base_raw:
+            raise fail(f"random.{name}", "also set in [base]; set a knob in one place")
+    base = {name: checked(f"base.{name}", name, v, fail) for name, v in base_raw.items()}
+    grids = [grid_table(where, t, base_raw, rand_raw, fail, src) for where, t in tables]
     random = {name: _distribution(f"random.{name}", name, d, fail) for name, d in rand_raw.items()}
 
     samples = 0
@@ -227,13 +275,13 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
     if random:
         if "samples" not in meta:
             raise fail("random.samples", "missing: how many draws per grid point (>= 1)")
-        samples = _int(meta["samples"], "random.samples", 1, fail)
+        samples = integer(meta["samples"], "random.samples", 1, fail)
     elif "samples" in meta:
         raise fail("random.samples", "no random knob to draw: add a distribution, or drop it")
     if "seed" in meta:
-        seed = _int(meta["seed"], "random.seed", 0, fail)
+        seed = integer(meta["seed"], "random.seed", 0, fail)
 
-    max_cases = _int(sweep.get("max_cases", DEFAULT_MAX_CASES), "sweep.max_cases", 1, fail)
+    max_cases = integer(sweep.get("max_cases", DEFAULT_MAX_CASES), "sweep.max_cases", 1, fail)
     if max_cases > MAX_CASES_CEILING:
         raise fail("sweep.max_cases", f"at most {MAX_CASES_CEILING}")
     save_runs = sweep.get("save_runs", False)
@@ -246,7 +294,7 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
         name=sweep.get("name", src.stem if src is not None else "sweep"),
         description=sweep.get("description", ""),
         base=base,
-        grid=grid,
+        grid=grids[0],
         random=random,
         samples=samples,
         seed=seed,
@@ -255,6 +303,7 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
         source=src,
         folder=src.parent if src is not None else Path.cwd(),
         raw=dict(data),
+        more_grids=tuple(grids[1:]),
     )
     n = spec.n_cases
     if n > max_cases:
@@ -274,75 +323,15 @@ def parse_spec(data: Mapping[str, Any], *, source: str | Path | None = None) -> 
 def _guess_count(data: Any) -> int | None:
     """The case count of a spec not yet validated, when its shape allows counting."""
     try:
-        grid = _flatten(data.get("grid", {}), "grid", None)
+        value = data.get("grid", {})
+        grids = value if isinstance(value, list) else [value]
         rnd = dict(data.get("random", {}))
         samples = rnd.pop("samples", 1)
         rnd.pop("seed", None)
-        n = _count(grid, int(samples) if rnd else 1)
+        n = sum(_count(flatten(g, "grid", None), int(samples) if rnd else 1) for g in grids)
         return n if n >= 0 else None
     except Exception:
         return None
-
-
-def _table(data: Mapping[str, Any], key: str, fail: Any) -> Mapping[str, Any]:
-    value = data.get(key, {})
-    if not isinstance(value, Mapping):
-        raise fail(key, f"must be a table ([{key}])")
-    return value
-
-
-def _known(where: str, given: Mapping[str, Any], valid: set[str], fail: Any) -> None:
-    for key in given:
-        if key not in valid:
-            name = f"{where}.{key}" if where else key
-            raise fail(name, f"unknown key; valid: {sorted(valid)}{_hint(key, valid)}")
-
-
-def _hint(key: str, valid: Any) -> str:
-    close = difflib.get_close_matches(str(key), sorted(valid), n=1)
-    return f" (did you mean {close[0]!r}?)" if close else ""
-
-
-def _flatten(table: Mapping[str, Any], where: str, fail: Any) -> dict[str, Any]:
-    """Nested tables under a group prefix become dotted knob names; unknown knobs refused."""
-    out: dict[str, Any] = {}
-
-    def walk(t: Mapping[str, Any], prefix: str) -> None:
-        for key, value in t.items():
-            name = f"{prefix}{key}"
-            if name in _PREFIXES and isinstance(value, Mapping):
-                walk(value, name + ".")
-                continue
-            if fail is not None and not is_knob(name):
-                raise fail(f"{where}.{name}", _unknown_knob(name))
-            out[name] = value
-
-    walk(table, "")
-    return out
-
-
-def _unknown_knob(name: str) -> str:
-    group, _, member = name.partition(".")
-    if group == "model_error":
-        hint = _hint(member, MODEL_ERROR_FIELDS)
-        return f"not a model parameter; valid: {list(MODEL_ERROR_FIELDS)}{hint}"
-    valid = sorted(KNOBS) + [f"{g}.<name>" for g in GROUPS]
-    return f"unknown knob; valid: {valid}{_hint(name, KNOBS)}"
-
-
-def _checked(where: str, name: str, value: Any, fail: Any) -> Any:
-    if isinstance(value, Mapping) and name.startswith("controller_options."):
-        raise fail(where, "a controller option is a number, a string, a boolean or a list")
-    try:
-        return check_value(name, value)
-    except DeltaError as exc:
-        raise fail(where, str(exc)) from None
-
-
-def _int(value: Any, where: str, minimum: int, fail: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int) or value < minimum:
-        raise fail(where, f"an integer >= {minimum}, got {value!r}")
-    return int(value)
 
 
 def _distribution(where: str, name: str, d: Any, fail: Any) -> Distribution:
@@ -355,7 +344,7 @@ def _distribution(where: str, name: str, d: Any, fail: Any) -> Distribution:
     if not isinstance(args, list) or not args:
         raise fail(f"{where}.{kind}", "a non-empty list")
     if kind == "choice":
-        clean = [_checked(f"{where}.choice[{i}]", name, v, fail) for i, v in enumerate(args)]
+        clean = [checked(f"{where}.choice[{i}]", name, v, fail) for i, v in enumerate(args)]
         return Distribution(kind, tuple(clean))
     if not numeric:
         raise fail(where, f"{name} is not a number: only `choice` can draw it")
@@ -383,9 +372,5 @@ def _distribution(where: str, name: str, d: Any, fail: Any) -> Distribution:
     else:
         ends = (a, b)
     for i, v in enumerate(ends):
-        _checked(f"{where}.{kind}[{i}]", name, v, fail)
+        checked(f"{where}.{kind}[{i}]", name, v, fail)
     return Distribution(kind, ends)
-
-
-def _freeze(value: Any) -> Any:
-    return tuple(_freeze(v) for v in value) if isinstance(value, list) else value
