@@ -258,7 +258,10 @@ def test_load_pinocchio_errors(tmp_path: Path) -> None:
         load_pinocchio(tmp_path / "missing.xml")
     bad = tmp_path / "bad.xml"
     bad.write_text("<mujoco><worldbody><body name='b'>")  # truncated
-    with pytest.raises(ModelFileError, match="Pinocchio cannot read it"):
+    with pytest.raises(ModelFileError, match="not a readable MJCF"):
+        load_pinocchio(bad)
+    bad.write_text("<mujoco>" + "<a>" * 5000 + "</a>" * 5000 + "</mujoco>")
+    with pytest.raises(ModelFileError, match="nested deeper"):  # Pinocchio's parser crashes
         load_pinocchio(bad)
 
 
@@ -376,7 +379,7 @@ def _run_pd(plant, q_d: np.ndarray) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def cycle_runs() -> dict[str, object]:
-    from delta_pin.dynamics.plant import FullPlant
+    from delta_pin.dynamics import FullPlant
 
     q_d = _reference_angles()
     mjp = MujocoPlant(dt=CYCLE_DT, integrator="RK4", solref=CYCLE_SOLREF, solimp=CYCLE_SOLIMP)
@@ -433,7 +436,7 @@ def test_mujoco_follows_pinocchio_on_a_pd_pick_and_place(cycle_runs) -> None:
 def test_the_cross_check_sees_a_one_percent_mass_error(cycle_runs) -> None:
     """The same MuJoCo run with the platform 1 % heavier leaves the tolerance: the
     cross-check does detect modelling errors of that size."""
-    from delta_pin.dynamics.plant import Payload
+    from delta_pin.dynamics import Payload
 
     mjp = cycle_runs["plant"]
     mjp.set_payload(Payload(0.01 * P.m_p))
@@ -482,7 +485,7 @@ def test_plant_settings_and_closure_gains() -> None:
 
 
 def test_plant_payload_changes_the_mass_matrix_like_fullplant() -> None:
-    from delta_pin.dynamics.plant import FullPlant, Payload
+    from delta_pin.dynamics import FullPlant, Payload
 
     payload = Payload.box(1.0, (0.1, 0.08, 0.05), (0.01, -0.02, -0.03))
     plant, full = MujocoPlant(), FullPlant()
@@ -532,7 +535,7 @@ def test_plant_without_mujoco_names_the_install(monkeypatch: pytest.MonkeyPatch)
 def test_mujoco_follows_pinocchio_over_the_whole_default_cycle() -> None:
     """The same cross-check over the whole 9.8 s pick-and-place cycle of the paper's
     scenario 1 (all its moves and rests), PD-held, RK4 at 0.1 ms on both sides."""
-    from delta_pin.dynamics.plant import FullPlant
+    from delta_pin.dynamics import FullPlant
     from delta_pin.trajectory.cycle import default_cycle
 
     q_d = default_cycle().precompute(CYCLE_DT).q
@@ -546,3 +549,44 @@ def test_mujoco_follows_pinocchio_over_the_whole_default_cycle() -> None:
     # feed-forward), the gravity sag of about 1.4e-3 rad at the end
     assert np.abs(q_pin[1:] - q_d).max() < 0.15
     assert np.abs(q_pin[-1] - q_d[-1]).max() < 3e-3
+
+
+def test_a_swing_into_the_stop_fails_alike_in_mujoco_and_pinocchio() -> None:
+    """The arms fall from rest past q_max: both plants raise JointLimitError at the same
+    step on the same motor; with joint_range="free" (no limit anywhere) they agree beyond."""
+    from delta_pin.dynamics import FullPlant
+    from delta_pin.errors import JointLimitError
+
+    q0 = [0.3, 0.0, -0.2]
+    hits = []
+    for joint_range in ("error", "free"):
+        mjp = MujocoPlant(dt=1e-3, solref=(-4e6, -4e3), joint_range=joint_range)
+        full = FullPlant(dt=1e-3, baumgarte=mjp.closure_baumgarte(), joint_range=joint_range)
+        if joint_range == "error":
+            for plant in (mjp, full):
+                plant.reset(q0)
+                with pytest.raises(JointLimitError) as info:
+                    for _ in range(2000):
+                        plant.step(np.zeros(3))
+                hits.append(info.value)
+                with pytest.raises(SimulationDivergedError):
+                    plant.actuated_position()
+            a, b = hits
+            assert a.time == pytest.approx(b.time, abs=1e-9) and a.joint == b.joint
+            assert a.angle == pytest.approx(b.angle, abs=1e-5)
+        else:
+            mjp.reset(q0)
+            full.reset(q0)
+            for _ in range(round(hits[0].time / 1e-3) + 100):  # 0.1 s past the stop
+                mjp.step(np.zeros(3))
+                full.step(np.zeros(3))
+            assert mjp.actuated_position().max() > mjp.params.q_max + 0.1
+            gap = np.abs(mjp.actuated_position() - full.actuated_position()).max()
+            # soft closures at dt = 1 ms drift apart by ~2e-3 rad over this fall; with
+            # MuJoCo's passive joints' limits left on the two were 0.5 rad apart here
+            assert gap < 1e-2
+
+
+def test_mujoco_plant_refuses_a_bare_number_as_payload() -> None:
+    with pytest.raises(InvalidParameterError, match="Payload"):
+        MujocoPlant().set_payload(1.0)  # type: ignore[arg-type]

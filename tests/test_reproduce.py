@@ -1,4 +1,4 @@
-"""Tests of the reproduce job (delta_pin.paper.reproduce): the acceptance criteria of the
+"""Tests of the reproduce job (delta_pin.paper): the acceptance criteria of the
 paper's reproduction on the simplified plant, the files it writes, the command line.
 
 The acceptance thresholds (issue 4) are not to be weakened: PD's RMSE_J within a
@@ -17,14 +17,10 @@ import pytest
 
 from delta_pin.cli import main
 from delta_pin.errors import InvalidParameterError
-from delta_pin.paper.reproduce import (
-    PAPER_TABLES,
-    STUDY_CASES,
-    Reproduction,
-    StudyCase,
-    reproduce,
-    study,
-)
+from delta_pin.files import read_manifest
+from delta_pin.paper.data import PAPER_TABLES
+from delta_pin.paper.reproduce import Reproduction, reproduce
+from delta_pin.paper.study import STUDY_CASES, StudyCase, study
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -117,7 +113,7 @@ def test_files_are_written(rep: Reproduction) -> None:
     assert data["wall_time_s"]["total"] > 0
     rows = data["tables"]["simplified"]["1"]
     assert [r["controller"] for r in rows] == ["pd", "pd-bsnn"]
-    assert rows[1]["paper"]["improvement_j"] == 77.61
+    assert rows[1]["paper"]["improvement_j_percent"] == 77.61
     for name in data["runs"]:
         for ext in ("json", "csv", "npz"):
             assert (out / "runs" / f"{name}.{ext}").is_file()
@@ -133,6 +129,10 @@ def test_files_are_written(rep: Reproduction) -> None:
         assert path.read_bytes()[:8] == PNG and path.stat().st_size > 10_000, fig
     leftovers = [p for p in out.rglob(".*") if p.is_file()]
     assert leftovers == []
+    listed = set(read_manifest(out)["files"])  # complete: every file listed, hashes hold
+    assert listed == {str(p.relative_to(out)) for p in out.rglob("*") if p.is_file()} - {
+        "manifest.json"
+    }
 
 
 def test_bad_choices_raise_before_running(tmp_path: Path) -> None:

@@ -1,7 +1,7 @@
 """The Delta simulated by MuJoCo, on the MJCF of :mod:`delta_pin.mjcf`.
 
 :class:`MujocoPlant` is a thin, typed wrapper with the interface of the Pinocchio
-plant (:class:`~delta_pin.plant.FullPlant`, the ``Plant`` protocol):
+plant (:class:`~delta_pin.dynamics.full_plant.FullPlant`, the ``Plant`` protocol):
 ``reset(q_act)``, ``step(tau)``, ``actuated_position()``, ``actuated_velocity()``,
 ``measure()``, ``platform_position()``, ``set_payload()``, ``time``, ``dt``. It is the
 second opinion of the benchmarks: the same robot through another simulator (soft
@@ -23,20 +23,21 @@ from numpy.typing import ArrayLike
 
 from ..errors import (
     ClosureViolationError,
-    InvalidInputError,
     InvalidParameterError,
     ModelFileError,
     OptionalDependencyError,
     SimulationDivergedError,
 )
-from ..robot.description import NAMES
 from ..robot.mjcf import DEFAULT_SOLIMP, DEFAULT_SOLREF, DEFAULT_TIMESTEP, mjcf_string
 from ..robot.model import DeltaModel, model_files
+from ..robot.naming import NAMES
 from ..robot.parameters import DeltaParameters
 from ..typing import Array
+from ..validation import choice, numbers, positive
+from .base import JOINT_RANGES, JointRange, check_payload, check_range, check_torque
 
 if TYPE_CHECKING:
-    from .plant import Payload
+    from .payload import Payload
 
 __all__ = ["MujocoPlant", "INTEGRATORS", "import_mujoco", "full_mass_matrix"]
 
@@ -99,6 +100,9 @@ class MujocoPlant:
         solimp: the closures' impedance (dmin, dmax, width [m], midpoint, power).
         params: the robot the file describes (default: the paper's); used to assemble
             closed configurations in :meth:`reset`.
+        joint_range: ``"error"`` (default): :class:`~delta_pin.errors.JointLimitError` at
+            the first step that takes a motor angle out of [q_min, q_max] (the file's motor
+            limits never act before); ``"free"``: every joint limit of the file switched off.
 
     Raises:
         OptionalDependencyError: MuJoCo is not installed.
@@ -115,24 +119,20 @@ class MujocoPlant:
         solref: Sequence[float] = DEFAULT_SOLREF,
         solimp: Sequence[float] = DEFAULT_SOLIMP,
         params: DeltaParameters | None = None,
+        joint_range: JointRange = "error",
     ) -> None:
         mj = import_mujoco()
+        self.joint_range: JointRange = choice("joint_range", joint_range, JOINT_RANGES)
+        self._broken: SimulationDivergedError | None = None
         self._mj = mj
         self.params = DeltaParameters.paper() if params is None else params
-        if not (isinstance(dt, (int, float)) and np.isfinite(dt) and dt > 0.0):
-            raise InvalidParameterError("dt", dt, "must be a finite time step > 0 [s]")
+        dt = positive("dt", dt, "s")
         key = str(integrator).lower()
         if key not in INTEGRATORS:
             raise InvalidParameterError("integrator", integrator, f"one of {sorted(INTEGRATORS)}")
-        ref = np.asarray(solref, dtype=float)
-        imp = np.asarray(solimp, dtype=float)
-        if ref.shape != (2,) or not np.isfinite(ref).all():
-            raise InvalidParameterError("solref", solref, "two finite numbers")
-        if (
-            imp.shape != (5,)
-            or not np.isfinite(imp).all()
-            or not (0.0 < imp[0] < 1.0 and 0.0 < imp[1] < 1.0 and imp[2] >= 0.0)
-        ):
+        ref = numbers("solref", solref, 2)
+        imp = numbers("solimp", solimp, 5)
+        if not (0.0 < imp[0] < 1.0 and 0.0 < imp[1] < 1.0 and imp[2] >= 0.0):
             raise InvalidParameterError(
                 "solimp", solimp, "five finite numbers with dmin, dmax in (0, 1), width >= 0"
             )
@@ -179,6 +179,9 @@ class MujocoPlant:
         self._from_delta = np.array([self.delta.q_index(n) for n in order])
         self._motor_q = np.array([self._qpos[n] for n in self.delta.motor_joints])
         self._motor_v = np.array([self._dof[n] for n in self.delta.motor_joints])
+        self._bounds = (self.params.q_min, self.params.q_max)
+        if joint_range == "free":  # no joint limit at all, as in the Pinocchio plants (README)
+            m.jnt_limited[:] = 0
         self._platform = int(mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, NAMES.platform))
         if self._platform < 0:
             raise ModelFileError(where, f"no body '{NAMES.platform}'")
@@ -210,6 +213,7 @@ class MujocoPlant:
     @property
     def q(self) -> Array:
         """Full configuration in :class:`~delta_pin.model.DeltaModel`'s order (21,) [m, rad]."""
+        self._live()
         out = np.empty(len(self._to_mj_q))
         out[self._from_delta] = self.data.qpos[self._to_mj_q]
         return out
@@ -217,16 +221,19 @@ class MujocoPlant:
     @property
     def v(self) -> Array:
         """Full velocity in :class:`~delta_pin.model.DeltaModel`'s order (21,) [m/s, rad/s]."""
+        self._live()
         out = np.empty(len(self._to_mj_v))
         out[self._from_delta] = self.data.qvel[self._to_mj_v]
         return out
 
     def actuated_position(self) -> Array:
         """The motor angles q_act (3,) [rad]."""
+        self._live()
         return self.data.qpos[self._motor_q].copy()
 
     def actuated_velocity(self) -> Array:
         """The motor velocities dq_act (3,) [rad/s]."""
+        self._live()
         return self.data.qvel[self._motor_v].copy()
 
     def measure(self) -> tuple[Array, Array]:
@@ -235,11 +242,13 @@ class MujocoPlant:
 
     def platform_position(self) -> Array:
         """The platform centre in the base frame (3,) [m]."""
+        self._live()
         return self.data.xpos[self._platform].copy()
 
     def closure_residual(self) -> Array:
         """Position residuals of the six ``connect`` s (6, 3) [m]: body1's anchor minus
         body2's, from the body poses of the last step."""
+        self._live()
         m, d = self.model, self.data
         out = np.empty((m.neq, 3))
         for k in range(m.neq):
@@ -290,11 +299,12 @@ class MujocoPlant:
         return d * d * k, d * b
 
     def set_payload(self, payload: Payload | None) -> None:
-        """Fix a rigid payload (:class:`~delta_pin.plant.Payload`: mass [kg], centre of
+        """Fix a rigid payload (:class:`~delta_pin.dynamics.payload.Payload`: mass [kg], centre of
         mass [m] in the platform frame, inertia [kg m^2]) to the platform; ``None``
         removes it. Takes effect at the next step."""
         import pinocchio as pin
 
+        check_payload(payload)
         mj, m = self._mj, self.model
         mass, ipos, iquat, diag = self._platform_inertial
         rot = np.empty(9)
@@ -333,6 +343,7 @@ class MujocoPlant:
         v = np.zeros(self.delta.model.nv)
         if dq_act is not None:
             v = self.delta.assemble_velocity(q, dq_act)
+        self._broken = None
         mj.mj_resetData(m, d)
         d.qpos[self._to_mj_q] = q[self._from_delta]
         d.qvel[self._to_mj_v] = v[self._from_delta]
@@ -356,9 +367,8 @@ class MujocoPlant:
             SimulationDivergedError: the state is not finite, or MuJoCo reported a bad
                 acceleration or an unstable simulation (it would then silently reset).
         """
-        t = np.asarray(tau, dtype=float)
-        if t.shape != (3,) or not np.isfinite(t).all():
-            raise InvalidInputError("tau", tau, "expected three finite torques [N m]")
+        self._live()
+        t = check_torque(tau, self.time)
         d = self.data
         d.qfrc_applied[self._motor_v] = t
         self._mj.mj_step(self.model, d)
@@ -372,4 +382,17 @@ class MujocoPlant:
             self._warnings_seen = self._warning_counts()
         if bad or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             reason = f"MuJoCo warnings {bad}" if bad else "NaN or inf in the state"
-            raise SimulationDivergedError(d.time, d.qpos, d.qvel, reason)
+            self._broken = SimulationDivergedError(d.time, d.qpos, d.qvel, reason)
+            raise self._broken
+        if self.joint_range == "error":
+            lo, hi = self._bounds
+            try:
+                check_range(d.qpos[self._motor_q].tolist(), lo, hi, d.time, d.qpos, d.qvel)
+            except SimulationDivergedError as exc:
+                self._broken = exc
+                raise
+
+    def _live(self) -> None:
+        """Raise the divergence again if the state is the one that diverged."""
+        if self._broken is not None:
+            raise self._broken

@@ -35,7 +35,8 @@ from .bodies import (
 from .files import model_files
 from .generated import header, number
 from .naming import AZIMUTHS, CHAINS, NAMES, PLATFORM_JOINTS, SIDES
-from .parameters import DeltaParameters
+from .parameters import DeltaParameters, as_params
+from .reading import check_xml, file_path
 
 __all__ = [
     "DEFAULT_TIMESTEP",
@@ -98,7 +99,7 @@ def build_mjcf(params: DeltaParameters | None = None, name: str = "delta") -> ET
         params: the robot (default: the paper's, :meth:`DeltaParameters.paper`).
         name: the model's name.
     """
-    p = DeltaParameters.paper() if params is None else params
+    p = as_params(params)
     n = NAMES
     beta = rod_hang_angle(p)
     z0 = p.home_height
@@ -376,15 +377,16 @@ def load_pinocchio(
     """
     import pinocchio as pin
 
-    p = DeltaParameters.paper() if params is None else params
+    p = as_params(params)
     if path is None and params is not None and params != DeltaParameters.paper():
         with tempfile.TemporaryDirectory(prefix="delta-pin-") as tmp:
             return load_pinocchio(write_mjcf(Path(tmp) / "delta.xml", p), p, legacy)
     if path is None:
         path = model_files()["mjcf"]
-    path = Path(path)
+    path = file_path("path", path)
     if not path.is_file():
         raise ModelFileError(path, "no such file")
+    check_xml(path, "MJCF")
     constraints = pin.StdVec_RigidConstraintModel()
     try:
         if legacy:

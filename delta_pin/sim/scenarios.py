@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..dynamics.plant import Payload
+from ..dynamics.payload import Payload
 from ..errors import InvalidInputError, InvalidParameterError
 
 __all__ = ["Scenario", "SCENARIOS", "SCENARIO_2_PAYLOAD", "get_scenario"]

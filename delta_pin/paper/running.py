@@ -1,0 +1,156 @@
+"""What the reproduce job and the study share: one run, a progress bar, the output folder,
+the versions recorded with the results."""
+
+from __future__ import annotations
+
+import os
+import platform as _platform
+import shutil
+import sys
+from collections.abc import Callable, Mapping
+from pathlib import Path
+from typing import Any
+
+from ..dynamics.registry import default_plant_dt, make_plant
+from ..errors import InvalidParameterError
+from ..files import MANIFEST
+from ..robot.parameters import DeltaParameters
+from ..sim.results import RunResult
+from ..sim.runner import make_model, run_closed_loop
+from ..sim.scenarios import Scenario
+from ..trajectory.cycle import CartesianTrajectory, SampledReference
+
+__all__ = [
+    "versions",
+    "output_folder",
+    "carry_over",
+    "Progress",
+    "run_case",
+]
+
+
+def versions() -> dict[str, str]:
+    """The versions of delta-pin, Python and the libraries the results depend on."""
+    import matplotlib
+    import numpy
+    import pinocchio
+
+    from .._version import __version__
+
+    return {
+        "delta_pin": __version__,
+        "python": _platform.python_version(),
+        "numpy": numpy.__version__,
+        "pinocchio": pinocchio.__version__,
+        "matplotlib": matplotlib.__version__,
+    }
+
+
+def output_folder(value: str | Path, replaced: bool = True) -> Path:
+    """The output folder as a path (not created: a staged folder takes its place).
+
+    With ``replaced`` (the reproduce job swaps the whole folder), an existing folder must be
+    empty or a results folder (its ``manifest.json``, or the ``results.json`` of an older
+    version): a folder of other files is refused rather than deleted.
+
+    Raises:
+        InvalidParameterError: a file stands there, or a folder that is not a results one.
+    """
+    out = Path(value)
+    if out.exists() and not out.is_dir():
+        raise InvalidParameterError("out_dir", str(value), "a folder (this is a file)")
+    if replaced and out.is_dir():
+        markers = (MANIFEST, "results.json")
+        if any(out.iterdir()) and not any((out / m).is_file() for m in markers):
+            raise InvalidParameterError(
+                "out_dir",
+                str(value),
+                "a new or empty folder, or a results folder (this one holds other files, "
+                "and the results replace the whole folder)",
+            )
+    return out.resolve() if out.name in ("", "..") else out  # a staging folder needs a name
+
+
+def carry_over(old: Path, stage: Path, replaced: tuple[str, ...]) -> list[Path]:
+    """Put the files of the folder ``old`` (if any) into ``stage``, except its manifest and
+    the top-level entries named in ``replaced``: hard links where the filesystem allows,
+    else copies. Returns the files put into ``stage``."""
+    if not old.is_dir():
+        return []
+    skip = {MANIFEST, *replaced}
+    kept: list[Path] = []
+    for src in sorted(old.rglob("*")):
+        rel = src.relative_to(old)
+        if rel.parts[0] in skip or not src.is_file() or src.name.startswith("."):
+            continue
+        dst = stage / rel
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        try:
+            os.link(src, dst)
+        except OSError:
+            shutil.copy2(src, dst)
+        kept.append(dst)
+    return kept
+
+
+class Progress:
+    """A tqdm bar over all control periods of all runs (stderr), or nothing."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.bar: Any = None
+        if enabled:
+            from tqdm import tqdm
+
+            self.bar = tqdm(
+                total=total, unit="step", unit_scale=True, file=sys.stderr, dynamic_ncols=True
+            )
+        self._done: dict[str, int] = {}
+
+    def start(self, name: str) -> Callable[[int, int], None] | None:
+        """The progress callback of the run ``name`` (``None`` without a bar)."""
+        if self.bar is None:
+            return None
+        self.bar.set_description(name)
+        self._done[name] = 0
+
+        def update(done: int, total: int) -> None:
+            self.bar.update(done - self._done[name])
+            self._done[name] = done
+
+        return update
+
+    def finish(self, name: str, total: int) -> None:
+        """The run ``name`` of ``total`` periods is done (what its callback did not count)."""
+        if self.bar is not None:
+            self.bar.update(total - self._done.get(name, 0))
+            self._done[name] = total
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+
+def run_case(
+    plant_kind: str,
+    ctrl: str,
+    scenario: Scenario,
+    trajectory: CartesianTrajectory,
+    ref: SampledReference,
+    control_dt: float,
+    mass_model: str,
+    params: DeltaParameters | None,
+    options: Mapping[str, Any] | None,
+    progress: Callable[[int, int], None] | None,
+    name: str,
+) -> RunResult:
+    """One closed-loop run: the plant of ``plant_kind`` at the plant step of ``control_dt``,
+    the controller ``ctrl`` with ``options`` (model-based ones get the paper's model)."""
+    import controllers as ctl
+
+    plant = make_plant(
+        plant_kind, dt=default_plant_dt(control_dt), mass_model=mass_model, params=params
+    )
+    controller = ctl.make_controller(ctrl, make_model(params), dt=control_dt, **dict(options or {}))
+    return run_closed_loop(
+        plant, controller, trajectory, scenario, control_dt, 1, progress, name=name, reference=ref
+    )
