@@ -134,9 +134,11 @@ def _margins(xb: Array, p: DeltaParameters) -> Array:
     unless C = 0 too, then any angle does: 0 -> -1)."""
     big_a, big_b, big_c = _ik_coefficients(xb, p)
     radius = np.hypot(big_a, big_b)
+    if radius.all():
+        return np.asarray(np.abs(big_c) / radius - 1.0)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.abs(big_c) / radius
-    ratio[(radius == 0.0) & (big_c == 0.0)] = 0.0
+    ratio[np.isnan(ratio)] = 0.0  # 0 / 0: any angle closes the chain
     return np.asarray(ratio - 1.0)
 
 
@@ -209,14 +211,20 @@ def inverse_kinematics(x: ArrayLike, params: DeltaParameters | None = None) -> A
     p = as_params(params)
     xb, single = _as_batch(x, "x")
     far = _far(xb, p)
-    safe = np.where(far[:, None], 0.0, xb)  # far rows are refused below, before any use
+    any_far = bool(far.any())
+    safe = np.where(far[:, None], 0.0, xb) if any_far else xb  # far rows: refused below
     big_a, big_b, big_c = _ik_coefficients(safe, p)
     radius = np.hypot(big_a, big_b)
-    with np.errstate(divide="ignore", invalid="ignore"):
+    if radius.all():
         ratio = -big_c / radius
-    ratio[(radius == 0.0) & (big_c == 0.0)] = 0.0
+    else:  # A = B = 0: P_i on the motor axis, in the base plane (refused: z >= 0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ratio = -big_c / radius
+        ratio[np.isnan(ratio)] = 0.0
     above = xb[:, 2] >= 0.0
-    bad = ~(np.abs(ratio) <= 1.0 + 1e-12) | above[:, None] | far[:, None]
+    bad = (np.abs(ratio) > 1.0 + 1e-12) | above[:, None]
+    if any_far:
+        bad |= far[:, None]
     if bad.any():
         k, chain = np.argwhere(bad)[0]
         if far[k]:
