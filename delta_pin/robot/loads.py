@@ -82,7 +82,8 @@ def _check_inertia(payload: Any, inertia: pin.Inertia) -> None:
         raise InvalidParameterError(
             "payload", payload, f"a mass in [0, {MAX_PAYLOAD_MASS:g}] kg (got {mass:g})"
         )
-    if not (np.isfinite(lever).all() and np.linalg.norm(lever) <= MAX_PAYLOAD_LEVER):
+    near = np.isfinite(lever).all() and np.abs(lever).max() <= MAX_PAYLOAD_LEVER
+    if not (near and np.linalg.norm(lever) <= MAX_PAYLOAD_LEVER):
         raise InvalidParameterError(
             "payload", payload, f"a centre of mass within {MAX_PAYLOAD_LEVER:g} m of the platform"
         )
