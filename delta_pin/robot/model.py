@@ -289,13 +289,14 @@ class DeltaModel:
         pin.forwardKinematics(m, d, self._check_q(q), vector("v", v, m.nv), np.zeros(m.nv))
         pin.updateFramePlacements(m, d)
         world = pin.LOCAL_WORLD_ALIGNED
-        drift = np.concatenate(
-            [
-                pin.getFrameClassicalAcceleration(m, d, c.rod_frame, world).linear
-                - pin.getFrameClassicalAcceleration(m, d, c.ball_frame, world).linear
-                for c in self._closures
-            ]
-        )
+        with np.errstate(over="ignore", invalid="ignore"):
+            drift = np.concatenate(
+                [
+                    pin.getFrameClassicalAcceleration(m, d, c.rod_frame, world).linear
+                    - pin.getFrameClassicalAcceleration(m, d, c.ball_frame, world).linear
+                    for c in self._closures
+                ]
+            )
         if not all(np.isfinite(d.oMi[j].translation).all() for j in range(m.njoints)):
             return _finite(np.full(1, np.nan), "q", q, "the joint placements")
         return _finite(drift, "v", v, "dJ_c/dt v")
