@@ -291,7 +291,7 @@ def mjcf_string(params: DeltaParameters | None = None) -> str:
 def write_mjcf(path: str | Path, params: DeltaParameters | None = None) -> Path:
     """Write :func:`mjcf_string` to ``path`` (a temporary name, then renamed, so an
     interrupted run leaves no half-written file). Returns the path."""
-    return write_text_atomic(path, mjcf_string(params))
+    return write_text_atomic(file_path("path", path), mjcf_string(params))
 
 
 # ----------------------------------------------------------------- reading it back
@@ -304,7 +304,8 @@ def _read_root(source: str | Path) -> ET.Element:
             return ET.fromstring(source)
         except ET.ParseError as exc:
             raise ModelFileError("<string>", f"not XML: {exc}") from exc
-    path = Path(source)
+    path = file_path("source", source)
+    check_xml(path, "MJCF")
     try:
         return ET.parse(path).getroot()
     except (OSError, ET.ParseError) as exc:

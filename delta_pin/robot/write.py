@@ -9,6 +9,7 @@ from ..files import write_text_atomic
 from .closures import closures_yaml
 from .model import DeltaModel
 from .parameters import DeltaParameters, as_params
+from .reading import file_path
 from .srdf import disabled_collision_pairs, named_poses, srdf_string
 from .urdf import urdf_string
 
@@ -24,7 +25,7 @@ def write_description(
     written. Each file is written to a temporary name and renamed (no half-written file).
     """
     p = as_params(params)
-    out = Path(out_dir)
+    out = file_path("out_dir", out_dir)
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
