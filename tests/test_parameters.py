@@ -88,7 +88,8 @@ def test_the_home_pose_must_exist_and_be_away_from_singularities() -> None:
 
 
 def _log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
-    return st.floats(math.log(lo), math.log(hi)).map(math.exp)
+    # exp(log(hi)) can round above hi (exp(log(100)) = 100.00000000000004): clip to [lo, hi]
+    return st.floats(math.log(lo), math.log(hi)).map(lambda v: min(hi, max(lo, math.exp(v))))
 
 
 @settings(max_examples=200, deadline=None)
