@@ -144,6 +144,12 @@ def scalars() -> st.SearchStrategy[Any]:
     )
 
 
+def log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
+    """Floats spread evenly in log between lo and hi, clipped to [lo, hi] (exp(log(100)) is
+    100.00000000000004, which a bound of 100 rightly refuses)."""
+    return st.floats(math.log(lo), math.log(hi)).map(lambda v: min(hi, max(lo, math.exp(v))))
+
+
 def finite_floats() -> st.SearchStrategy[float]:
     """Finite floats of every magnitude, with a bias to the robot's own scale."""
     return st.one_of(

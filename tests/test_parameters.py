@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hostile import log_uniform
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -87,16 +88,11 @@ def test_the_home_pose_must_exist_and_be_away_from_singularities() -> None:
     assert DeltaParameters(l=reach / math.sqrt(1.0 - 0.02**2)).home_measures[0] >= 0.0199
 
 
-def _log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
-    # exp(log(hi)) can round above hi (exp(log(100)) = 100.00000000000004): clip to [lo, hi]
-    return st.floats(math.log(lo), math.log(hi)).map(lambda v: min(hi, max(lo, math.exp(v))))
-
-
 @settings(max_examples=200, deadline=None)
 @given(
-    L=_log_uniform(1e-3, 100.0),
-    Rb=_log_uniform(1e-3, 100.0),
-    Rp=_log_uniform(1e-3, 100.0),
+    L=log_uniform(1e-3, 100.0),
+    Rb=log_uniform(1e-3, 100.0),
+    Rp=log_uniform(1e-3, 100.0),
     stretch=st.floats(1.0, 30.0),
 )
 def test_home_measures_are_the_kinematics(L: float, Rb: float, Rp: float, stretch: float) -> None:

@@ -17,6 +17,7 @@ from hostile import (
     call,
     finite_floats,
     joint_angles,
+    log_uniform,
     positions,
     scalars,
     vectors,
@@ -122,22 +123,18 @@ def test_each_parameter_is_checked(field: str, value: Any) -> None:
         call(kin.forward_kinematics, np.zeros(3), p)
 
 
-def _log_uniform(lo: float, hi: float) -> st.SearchStrategy[float]:
-    return st.floats(math.log(lo), math.log(hi)).map(math.exp)
-
-
 @st.composite
 def robots(draw: st.DrawFn) -> dict[str, float]:
     """Parameters anywhere in their bounds (log-uniform), most of them valid robots."""
-    kw = {k: draw(_log_uniform(1e-3, 100.0)) for k in ("L", "Rb", "Rp")}
-    kw["rod_spacing"] = draw(_log_uniform(2.1e-3, 100.0))
+    kw = {k: draw(log_uniform(1e-3, 100.0)) for k in ("L", "Rb", "Rp")}
+    kw["rod_spacing"] = draw(log_uniform(2.1e-3, 100.0))
     reach = abs(kw["Rb"] + kw["L"] - kw["Rp"])
     kw["l"] = min(100.0, max(1e-3, reach * draw(st.floats(1.0, 20.0))))
     kw["rod_radius"] = max(1e-3, kw["rod_spacing"] * draw(st.floats(0.0, 0.49)))
-    kw |= {k: draw(_log_uniform(1e-6, 1e4)) for k in ("m_p", "m_a", "m_fa")}
+    kw |= {k: draw(log_uniform(1e-6, 1e4)) for k in ("m_p", "m_a", "m_fa")}
     kw["L_c"] = kw["L"] * draw(st.floats(1e-3, 1.0))
-    kw["I_arm"] = kw["m_a"] * kw["L_c"] ** 2 * draw(_log_uniform(1.0, 1e3))
-    kw["I_act"] = draw(st.one_of(st.just(0.0), _log_uniform(1e-9, 1e2)))
+    kw["I_arm"] = kw["m_a"] * kw["L_c"] ** 2 * draw(log_uniform(1.0, 1e3))
+    kw["I_act"] = draw(st.one_of(st.just(0.0), log_uniform(1e-9, 1e2)))
     kw["q_min"] = -draw(st.floats(1e-3, math.pi))
     kw["q_max"] = draw(st.floats(1e-3, math.pi))
     kw["g"] = draw(st.floats(0.0, 1e3))
