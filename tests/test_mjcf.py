@@ -28,7 +28,6 @@ from delta_pin.errors import (
     OptionalDependencyError,
     SimulationDivergedError,
 )
-from delta_pin.robot.description import CHAINS, NAMES, PLATFORM_JOINTS, SIDES
 from delta_pin.robot.files import model_files
 from delta_pin.robot.mjcf import (
     DEFAULT_SOLIMP,
@@ -40,6 +39,7 @@ from delta_pin.robot.mjcf import (
     write_mjcf,
 )
 from delta_pin.robot.model import DeltaModel
+from delta_pin.robot.naming import CHAINS, NAMES, PLATFORM_JOINTS, SIDES
 from delta_pin.robot.parameters import DeltaParameters
 
 if os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no"):
