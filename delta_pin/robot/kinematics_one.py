@@ -80,77 +80,97 @@ def terms_one(
     p = as_params(params)
     big_l, rb, rp, ll = p.L, p.Rb, p.Rp, p.l
     q1, q2, q3 = _three("q", q)
-    s = (math.sin(q1), math.sin(q2), math.sin(q3))
-    c = (math.cos(q1), math.cos(q2), math.cos(q3))
-    ax = [(rb + big_l * c[k]) * _UX[k] for k in range(3)]
-    ay = [(rb + big_l * c[k]) * _UY[k] for k in range(3)]
-    az = [-big_l * s[k] for k in range(3)]
-    # sphere centres A_i - Rp u_i
-    cx = [ax[k] - rp * _UX[k] for k in range(3)]
-    cy = [ay[k] - rp * _UY[k] for k in range(3)]
-    cz = az
-    d12 = (cx[1] - cx[0], cy[1] - cy[0], cz[1] - cz[0])
-    d = math.sqrt(d12[0] ** 2 + d12[1] ** 2 + d12[2] ** 2)
+    # unrolled over the three chains (a loop or comprehension per quantity costs more than
+    # its arithmetic); chain k at azimuth k * 120 deg, u_k = (_UX[k], _UY[k], 0)
+    ux0, ux1, ux2 = _UX
+    uy0, uy1, uy2 = _UY
+    s0, s1, s2 = math.sin(q1), math.sin(q2), math.sin(q3)
+    c0, c1, c2 = math.cos(q1), math.cos(q2), math.cos(q3)
+    r0, r1, r2 = rb + big_l * c0, rb + big_l * c1, rb + big_l * c2
+    ax0, ax1, ax2 = r0 * ux0, r1 * ux1, r2 * ux2  # elbows A_k
+    ay0, ay1, ay2 = r0 * uy0, r1 * uy1, r2 * uy2
+    az0, az1, az2 = -big_l * s0, -big_l * s1, -big_l * s2
+    # sphere centres A_k - Rp u_k (z: az)
+    cx0, cx1, cx2 = ax0 - rp * ux0, ax1 - rp * ux1, ax2 - rp * ux2
+    cy0, cy1, cy2 = ay0 - rp * uy0, ay1 - rp * uy1, ay2 - rp * uy2
+    d12x, d12y, d12z = cx1 - cx0, cy1 - cy0, az1 - az0
+    d = math.sqrt(d12x**2 + d12y**2 + d12z**2)
     if d < 1e-12 * ll:
         raise AssemblyError(q, "the sphere centres of chains 1 and 2 coincide")
-    ex = (d12[0] / d, d12[1] / d, d12[2] / d)
-    d13 = (cx[2] - cx[0], cy[2] - cy[0], cz[2] - cz[0])
-    i = ex[0] * d13[0] + ex[1] * d13[1] + ex[2] * d13[2]
-    ey = (d13[0] - i * ex[0], d13[1] - i * ex[1], d13[2] - i * ex[2])
-    j = math.sqrt(ey[0] ** 2 + ey[1] ** 2 + ey[2] ** 2)
+    exx, exy, exz = d12x / d, d12y / d, d12z / d
+    d13x, d13y, d13z = cx2 - cx0, cy2 - cy0, az2 - az0
+    i = exx * d13x + exy * d13y + exz * d13z
+    eyx, eyy, eyz = d13x - i * exx, d13y - i * exy, d13z - i * exz
+    j = math.sqrt(eyx**2 + eyy**2 + eyz**2)
     if j < 1e-12 * ll:
         raise AssemblyError(q, "the three sphere centres are collinear")
-    ey = (ey[0] / j, ey[1] / j, ey[2] / j)
-    ez = (
-        ex[1] * ey[2] - ex[2] * ey[1],
-        ex[2] * ey[0] - ex[0] * ey[2],
-        ex[0] * ey[1] - ex[1] * ey[0],
-    )
+    eyx, eyy, eyz = eyx / j, eyy / j, eyz / j
+    ezx = exy * eyz - exz * eyy
+    ezy = exz * eyx - exx * eyz
+    ezz = exx * eyy - exy * eyx
     xs = 0.5 * d
     ys = (i * i + j * j - 2.0 * i * xs) / (2.0 * j)
     h2 = ll * ll - xs * xs - ys * ys
     if h2 < 0.0:
         raise AssemblyError(q, f"the forearms cannot meet (gap {math.sqrt(-h2):.3e} m)")
-    h = math.sqrt(h2) * (-1.0 if ez[2] >= 0.0 else 1.0)
-    c1 = (cx[0], cy[0], cz[0])
-    x = [c1[k] + xs * ex[k] + ys * ey[k] + h * ez[k] for k in range(3)]
+    h = math.sqrt(h2) * (-1.0 if ezz >= 0.0 else 1.0)
+    x0 = cx0 + xs * exx + ys * eyx + h * ezx
+    x1 = cy0 + xs * exy + ys * eyy + h * ezy
+    x2 = az0 + xs * exz + ys * eyz + h * ezz
+    x = [x0, x1, x2]
     if not with_jacobian:
         return [], [], x
-    # n_i = P_i - A_i; dA_i/dq_i; d2A_i/dq_i^2
-    n = [[x[0] + rp * _UX[k] - ax[k], x[1] + rp * _UY[k] - ay[k], x[2] - az[k]] for k in range(3)]
-    da = [[-big_l * s[k] * _UX[k], -big_l * s[k] * _UY[k], -big_l * c[k]] for k in range(3)]
-    dda = [[-big_l * c[k] * _UX[k], -big_l * c[k] * _UY[k], big_l * s[k]] for k in range(3)]
-    jq = [n[k][0] * da[k][0] + n[k][1] * da[k][1] + n[k][2] * da[k][2] for k in range(3)]
-    if min(abs(v) for v in jq) < SINGULAR_TOL * ll * big_l:
-        raise SingularityError(q, "serial", min(abs(v) for v in jq) / (ll * big_l))
-    # J = Jx^-1 diag(jq), with Jx^-1 from the adjugate of the rows n_i
-    (a11, a12, a13), (a21, a22, a23), (a31, a32, a33) = n
-    c11, c12, c13 = a22 * a33 - a23 * a32, a23 * a31 - a21 * a33, a21 * a32 - a22 * a31
-    det = a11 * c11 + a12 * c12 + a13 * c13
+    # n_k = P_k - A_k; dA_k/dq_k = da; d2A_k/dq_k^2 = dda
+    n00, n01, n02 = x0 + rp * ux0 - ax0, x1 + rp * uy0 - ay0, x2 - az0
+    n10, n11, n12 = x0 + rp * ux1 - ax1, x1 + rp * uy1 - ay1, x2 - az1
+    n20, n21, n22 = x0 + rp * ux2 - ax2, x1 + rp * uy2 - ay2, x2 - az2
+    da00, da01, da02 = -big_l * s0 * ux0, -big_l * s0 * uy0, -big_l * c0
+    da10, da11, da12 = -big_l * s1 * ux1, -big_l * s1 * uy1, -big_l * c1
+    da20, da21, da22 = -big_l * s2 * ux2, -big_l * s2 * uy2, -big_l * c2
+    jq0 = n00 * da00 + n01 * da01 + n02 * da02
+    jq1 = n10 * da10 + n11 * da11 + n12 * da12
+    jq2 = n20 * da20 + n21 * da21 + n22 * da22
+    smallest = min(abs(jq0), abs(jq1), abs(jq2))
+    if smallest < SINGULAR_TOL * ll * big_l:
+        raise SingularityError(q, "serial", smallest / (ll * big_l))
+    # J = Jx^-1 diag(jq), with Jx^-1 from the adjugate of the rows n_k
+    a11, a12, a13, a21, a22, a23, a31, a32, a33 = n00, n01, n02, n10, n11, n12, n20, n21, n22
+    k11, k12, k13 = a22 * a33 - a23 * a32, a23 * a31 - a21 * a33, a21 * a32 - a22 * a31
+    det = a11 * k11 + a12 * k12 + a13 * k13
     if abs(det) < SINGULAR_TOL * ll**3:
         raise SingularityError(q, "parallel", abs(det) / ll**3)
-    inv = (
-        (c11 / det, (a13 * a32 - a12 * a33) / det, (a12 * a23 - a13 * a22) / det),
-        (c12 / det, (a11 * a33 - a13 * a31) / det, (a13 * a21 - a11 * a23) / det),
-        (c13 / det, (a12 * a31 - a11 * a32) / det, (a11 * a22 - a12 * a21) / det),
-    )
-    j1, j2, j3 = jq
-    jac = [[r[0] * j1, r[1] * j2, r[2] * j3] for r in inv]
+    i11, i12, i13 = k11 / det, (a13 * a32 - a12 * a33) / det, (a12 * a23 - a13 * a22) / det
+    i21, i22, i23 = k12 / det, (a11 * a33 - a13 * a31) / det, (a13 * a21 - a11 * a23) / det
+    i31, i32, i33 = k13 / det, (a12 * a31 - a11 * a32) / det, (a11 * a22 - a12 * a21) / det
+    j11, j12, j13 = i11 * jq0, i12 * jq1, i13 * jq2
+    j21, j22, j23 = i21 * jq0, i22 * jq1, i23 * jq2
+    j31, j32, j33 = i31 * jq0, i32 * jq1, i33 * jq2
+    jac = [[j11, j12, j13], [j21, j22, j23], [j31, j32, j33]]
     dq1, dq2, dq3 = _three("dq", dq)
-    dqs = (dq1, dq2, dq3)
-    xd0 = jac[0][0] * dq1 + jac[0][1] * dq2 + jac[0][2] * dq3
-    xd1 = jac[1][0] * dq1 + jac[1][1] * dq2 + jac[1][2] * dq3
-    xd2 = jac[2][0] * dq1 + jac[2][1] * dq2 + jac[2][2] * dq3
-    rhs = []
-    for k in range(3):
-        dak, ddak, nk, dqk = da[k], dda[k], n[k], dqs[k]
-        dn0, dn1, dn2 = xd0 - dak[0] * dqk, xd1 - dak[1] * dqk, xd2 - dak[2] * dqk
-        djq = dn0 * dak[0] + dn1 * dak[1] + dn2 * dak[2]
-        djq += (nk[0] * ddak[0] + nk[1] * ddak[1] + nk[2] * ddak[2]) * dqk
-        # row k of (dJq dq - dJx J dq) = djq_k dq_k - dn_k . Xdot
-        rhs.append(djq * dqk - (dn0 * xd0 + dn1 * xd1 + dn2 * xd2))
-    r0, r1, r2 = rhs
-    djdq = [row[0] * r0 + row[1] * r1 + row[2] * r2 for row in inv]
+    xd0 = j11 * dq1 + j12 * dq2 + j13 * dq3
+    xd1 = j21 * dq1 + j22 * dq2 + j23 * dq3
+    xd2 = j31 * dq1 + j32 * dq2 + j33 * dq3
+    # row k of (dJq dq - dJx J dq) = djq_k dq_k - dn_k . Xdot, dn_k = Xdot - da_k dq_k
+    dd00, dd01, dd02 = -big_l * c0 * ux0, -big_l * c0 * uy0, big_l * s0
+    dd10, dd11, dd12 = -big_l * c1 * ux1, -big_l * c1 * uy1, big_l * s1
+    dd20, dd21, dd22 = -big_l * c2 * ux2, -big_l * c2 * uy2, big_l * s2
+    e0, e1, e2 = xd0 - da00 * dq1, xd1 - da01 * dq1, xd2 - da02 * dq1
+    djq = e0 * da00 + e1 * da01 + e2 * da02
+    djq += (n00 * dd00 + n01 * dd01 + n02 * dd02) * dq1
+    h0 = djq * dq1 - (e0 * xd0 + e1 * xd1 + e2 * xd2)
+    e0, e1, e2 = xd0 - da10 * dq2, xd1 - da11 * dq2, xd2 - da12 * dq2
+    djq = e0 * da10 + e1 * da11 + e2 * da12
+    djq += (n10 * dd10 + n11 * dd11 + n12 * dd12) * dq2
+    h1 = djq * dq2 - (e0 * xd0 + e1 * xd1 + e2 * xd2)
+    e0, e1, e2 = xd0 - da20 * dq3, xd1 - da21 * dq3, xd2 - da22 * dq3
+    djq = e0 * da20 + e1 * da21 + e2 * da22
+    djq += (n20 * dd20 + n21 * dd21 + n22 * dd22) * dq3
+    h2 = djq * dq3 - (e0 * xd0 + e1 * xd1 + e2 * xd2)
+    djdq = [
+        i11 * h0 + i12 * h1 + i13 * h2,
+        i21 * h0 + i22 * h1 + i23 * h2,
+        i31 * h0 + i32 * h1 + i33 * h2,
+    ]
     if not math.isfinite(djdq[0] + djdq[1] + djdq[2]):
         raise InvalidInputError("dq", dq, "too large: dJ/dt dq overflows")
     return jac, djdq, x
