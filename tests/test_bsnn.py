@@ -201,6 +201,23 @@ def test_fast_path_equals_the_equations(
     np.testing.assert_allclose(fast.output(x), got + fast.gamma * sigma_tilde, atol=1e-11)
 
 
+@settings(max_examples=100, deadline=None)
+@given(
+    x=arrays(np.float64, 3, elements=anywhere),
+    sigma_tilde=arrays(np.float64, 3, elements=finite),
+    w=arrays(np.float64, (3, 12), elements=finite),
+)
+def test_unrolled_order_three_equals_the_loops_to_the_bit(
+    x: np.ndarray, sigma_tilde: np.ndarray, w: np.ndarray
+) -> None:
+    """The unrolled path of order 3 (the default) does the loops' operations in their order."""
+    fast, loops = BSNN(order=3), BSNN(order=3)
+    fast.weights = loops.weights = w
+    xs, ts = x.tolist(), sigma_tilde.tolist()
+    assert fast._learn_quadratic(xs, ts) == loops._learn_any(xs, ts)
+    assert fast._w == loops._w
+
+
 def test_update_only_touches_the_active_weights() -> None:
     net = BSNN(order=3)
     x = np.array([0.05, -1.5, 1.5])
