@@ -3,6 +3,7 @@ assembled configurations are closed, and the model files ship with the package."
 
 from __future__ import annotations
 
+import dataclasses
 import re
 from pathlib import Path
 
@@ -17,10 +18,13 @@ from delta_pin.errors import (
     InvalidParameterError,
     ModelFileError,
 )
-from delta_pin.robot.description import NAMES, closures_yaml, srdf_string, urdf_string
+from delta_pin.robot.closures import closures_yaml
 from delta_pin.robot.files import model_dir, model_files
 from delta_pin.robot.model import DeltaModel, named_poses
+from delta_pin.robot.naming import NAMES
 from delta_pin.robot.parameters import DeltaParameters
+from delta_pin.robot.srdf import srdf_string
+from delta_pin.robot.urdf import urdf_string
 from delta_pin.robot.write import write_description
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -338,3 +342,39 @@ def test_every_valid_robot_has_its_named_poses() -> None:
     other = DeltaModel.load(p)
     for x in poses.values():
         assert other.check_closed(other.assemble_from_position(x), 1e-12) <= 1e-12
+
+
+def test_platform_position_is_the_trees_forward_kinematics_to_the_bit(dm: DeltaModel) -> None:
+    """The slide read-out of DeltaModel.platform_position equals Pinocchio's frame placement
+    bit for bit, on closed and on arbitrary (open) configurations; a model whose platform is
+    not on the slide layout takes the forward kinematics instead, with the same result."""
+    rng = np.random.default_rng(7)
+    m, d = dm.model, dm.model.createData()
+    qs = [dm.assemble(np.array([0.1, -0.2, 0.3]))] + [rng.uniform(-3, 3, m.nq) for _ in range(200)]
+    for q in qs:
+        pin.framesForwardKinematics(m, d, q)
+        assert np.array_equal(dm.platform_position(q), d.oMf[dm.platform_frame].translation)
+    assert dm._slides is not None  # the shipped tree takes the read-out
+    moved = m.copy()
+    j = moved.getJointId("platform_y")
+    moved.jointPlacements[j] = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, 0.3), np.array([0.01, 0, 0]))
+    other = dataclasses.replace(dm, model=moved)
+    assert other._slides is None
+    d2 = moved.createData()
+    for q in qs[:20]:
+        pin.framesForwardKinematics(moved, d2, q)
+        np.testing.assert_array_equal(
+            other.platform_position(q), d2.oMf[dm.platform_frame].translation
+        )
+
+
+def test_the_working_mode_flag_only_skips_the_check(dm: DeltaModel) -> None:
+    """assemble(q, working_mode=False) is assemble(q) without its inverse-kinematics check:
+    the same configuration to the bit over the arms' whole range, and the range still
+    refused."""
+    p = dm.params
+    grid = np.linspace(p.q_min, p.q_max, 7)
+    for q in np.stack(np.meshgrid(grid, grid, grid), axis=-1).reshape(-1, 3):
+        assert np.array_equal(dm.assemble(q, working_mode=False), dm.assemble(q))
+    with pytest.raises(InvalidInputError, match="range"):
+        dm.assemble(np.array([p.q_max + 0.1, 0.0, 0.0]), working_mode=False)

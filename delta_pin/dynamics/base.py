@@ -44,7 +44,8 @@ def check_torque(tau: ArrayLike, time: float) -> Array:
         raise InvalidInputError(
             "tau", tau, f"expected three motor torques [N m], shape {arr.shape}"
         )
-    if not (math.isfinite(arr[0]) and math.isfinite(arr[1]) and math.isfinite(arr[2])):
+    a, b, c = arr.tolist()
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(c)):
         raise InvalidInputError("tau", tau, f"motor torques must be finite (t={time:.6f} s)")
     return arr
 

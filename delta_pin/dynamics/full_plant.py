@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -105,6 +106,7 @@ class FullPlant:
         self._broken: SimulationDivergedError | None = None
         self._motor_v = model.motor_v
         self._motor_q = model.motor_q
+        self._motor_q_list: list[int] = model.motor_q.tolist()
         self._platform_joint = model.platform_joint
         self._platform_inertia = self.model.inertias[self._platform_joint].copy()
         self._tau = np.zeros(self.model.nv)
@@ -155,27 +157,25 @@ class FullPlant:
     def actuated_position(self) -> Array:
         """Motor angles [rad]."""
         self._live()
-        return self.q[self._motor_q].copy()
+        return self.q[self._motor_q]  # a copy (index arrays copy)
 
     def actuated_velocity(self) -> Array:
         """Motor velocities [rad/s]."""
         self._live()
-        return self.v[self._motor_v].copy()
+        return self.v[self._motor_v]  # a copy (index arrays copy)
 
     def measure(self) -> tuple[Array, Array]:
         """(angles [rad], velocities [rad/s]) as the encoders report them."""
         self._live()
-        q, dq = self.q[self._motor_q], self.v[self._motor_v]
+        q, dq = self.q[self._motor_q], self.v[self._motor_v]  # indexing copies
         if self.encoder is None:
-            return q.copy(), dq.copy()
+            return q, dq
         return self.encoder(q, dq)
 
     def platform_position(self) -> Array:
-        """Platform centre X [m] from the tree's forward kinematics (its frame only)."""
+        """Platform centre X [m] of the tree (:meth:`DeltaModel.platform_position`)."""
         self._live()
-        m, d = self.model, self.data
-        pin.forwardKinematics(m, d, self.q)
-        return pin.updateFramePlacement(m, d, self.delta.platform_frame).translation.copy()
+        return self.delta.platform_position(self.q)
 
     def closure_residual(self) -> float:
         """Largest closure position residual [m] of the plant's state."""
@@ -248,12 +248,14 @@ class FullPlant:
         self.steps += 1
         self.time += self.dt
         q, v = self.q, self.v
-        if not (np.isfinite(q).all() and np.isfinite(v).all()):
-            self._diverged("state is not finite")
+        qs = q.tolist()
+        if not math.isfinite(sum(qs) + sum(v.tolist())):  # NaN or inf: the cheap test
+            self._check_finite()
         if self._limited:
             lo, hi = self._bounds
+            i, j, k = self._motor_q_list
             try:
-                check_range(q[self._motor_q].tolist(), lo, hi, self.time, q, v)
+                check_range((qs[i], qs[j], qs[k]), lo, hi, self.time, q, v)
             except SimulationDivergedError as exc:
                 self._broken = exc
                 raise
@@ -275,9 +277,16 @@ class FullPlant:
         except Exception as exc:  # noqa: BLE001 - any failure here means the run left the model
             self._diverged(f"projection failed: {exc}")
 
-    def _check_divergence(self) -> None:
+    def _check_finite(self) -> None:
+        """:class:`SimulationDivergedError` if the state is not finite or so large that the
+        sum of its coordinates overflows (some of them near 1e308)."""
         if not (np.isfinite(self.q).all() and np.isfinite(self.v).all()):
             self._diverged("state is not finite")
+        if not math.isfinite(sum(self.q.tolist()) + sum(self.v.tolist())):
+            self._diverged("state overflows (coordinates near 1e308)")
+
+    def _check_divergence(self) -> None:
+        self._check_finite()
         res = self.closure_residual()
         if not res <= self.divergence_residual:
             self._diverged(f"closure residual {res:.3e} m > {self.divergence_residual:.1e} m")

@@ -104,7 +104,7 @@ class SimplifiedPlant:
             )
         except (ArithmeticError, ValueError) as exc:
             raise SimulationDivergedError(self.time, self.q, self.dq, str(exc)) from exc
-        if not all(math.isfinite(v) for v in q + dq):
+        if not math.isfinite(sum(q) + sum(dq)) and not all(math.isfinite(v) for v in q + dq):
             raise SimulationDivergedError(self.time, self.q, self.dq, "state is not finite")
         if self._limited:
             p = self.params

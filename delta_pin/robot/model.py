@@ -76,6 +76,8 @@ class DeltaModel:
     _q_index: dict[str, int] = field(init=False, repr=False)
     _chain_index: list[tuple[int, ...]] = field(init=False, repr=False)
     _platform_index: tuple[int, ...] = field(init=False, repr=False)
+    #: (q indices of the x, y, z slides, offset [m]) when X = offset + q[slides] exactly
+    _slides: tuple[NDArray[np.intp], Array] | None = field(init=False, repr=False)
     _constraint_datas: pin.StdVec_RigidConstraintData = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -105,6 +107,7 @@ class DeltaModel:
         self._platform_index = tuple(self._q_index[n] for n in PLATFORM_JOINTS[:3])
         self.platform_frame = m.getFrameId(NAMES.platform)
         self.platform_joint = m.frames[self.platform_frame].parentJoint
+        self._slides = _slide_layout(m, self.platform_frame)
         self._constraint_datas = self.create_constraint_datas()
         self._closures = [_Closure(frame_id(m, a), frame_id(m, b)) for a, b in self.closure_pairs]
 
@@ -173,10 +176,12 @@ class DeltaModel:
 
     # ------------------------------------------------------------- assembly
 
-    def assemble(self, q_act: ArrayLike) -> Array:
+    def assemble(self, q_act: ArrayLike, *, working_mode: bool = True) -> Array:
         """The full closed configuration (21,) for actuated angles q_act [rad], in the arms'
         range and the working mode (elbows out, platform below), else
-        :class:`InvalidInputError`. Closed form; closure residual <= 1e-12 m."""
+        :class:`InvalidInputError`. Closed form; closure residual <= 1e-12 m.
+        ``working_mode=False`` skips the elbows-out check (an inverse kinematics, most of the
+        cost): the platform is still the one below, and the loop closed."""
         qa = vector("q_act", q_act, 3, "rad")
         p = self.params
         if not ((qa >= p.q_min - 1e-9) & (qa <= p.q_max + 1e-9)).all():
@@ -184,7 +189,7 @@ class DeltaModel:
                 "q_act", q_act, f"the arms' range is [{p.q_min:.6g}, {p.q_max:.6g}] rad"
             )
         x = kin.forward_kinematics_one(qa, p)
-        if np.abs(kin.inverse_kinematics(x, p) - qa).max() > 1e-8:
+        if working_mode and np.abs(kin.inverse_kinematics(x, p) - qa).max() > 1e-8:
             raise InvalidInputError(
                 "q_act", q_act, "these angles put an elbow on its inward branch (the IK "
                 "of their platform position differs): not the robot's working mode",
@@ -255,6 +260,18 @@ class DeltaModel:
         pose = self.data.oMf[self.platform_frame].copy()
         _finite(pose.translation, "q", q, "the platform position")
         return pose
+
+    def platform_position(self, q: Array) -> Array:
+        """The platform frame's position [m] (3,) for a full configuration q (21,) [m, rad],
+        trusted (finite, of the model's size: the plants' hot path). On the cut tree's layout
+        (three slides along x, y, z from the base, then rotations) it is read off q, equal to
+        the tree's forward kinematics to the last bit; otherwise through Pinocchio."""
+        if self._slides is not None:
+            index, offset = self._slides
+            return q[index] + offset
+        m, d = self.model, self.data
+        pin.forwardKinematics(m, d, q)
+        return pin.updateFramePlacement(m, d, self.platform_frame).translation.copy()
 
     def closure_residual(self, q: ArrayLike) -> Array:
         """Position residuals (rod tip - platform ball) of the six closures [m], (6, 3)."""
@@ -383,6 +400,36 @@ def _finite(result: Array, name: str, value: Any, what: str) -> Array:
     if not np.isfinite(result).all():
         raise InvalidInputError(name, value, f"too large: {what} overflows")
     return result
+
+
+_SLIDES = ("JointModelPX", "JointModelPY", "JointModelPZ")
+
+
+def _slide_layout(model: pin.Model, frame: int) -> tuple[NDArray[np.intp], Array] | None:
+    """(q indices of the slides, offset [m]) when the platform frame sits on three prismatic
+    joints along x, y, z hung from the base with an unrotated placement, followed only by
+    joints that do not move their origin and by identity placements; else ``None``."""
+    chain = []
+    j = model.frames[frame].parentJoint
+    if not model.frames[frame].placement.isIdentity():
+        return None
+    while j > 0:
+        chain.append(j)
+        j = model.parents[j]
+    chain.reverse()  # from the base
+    kinds = [model.joints[j].shortname() for j in chain]
+    if tuple(kinds[:3]) != _SLIDES or any(k not in _ROTATIONS for k in kinds[3:]):
+        return None
+    first = model.jointPlacements[chain[0]]
+    if not np.array_equal(first.rotation, np.eye(3)):
+        return None
+    if not all(model.jointPlacements[j].isIdentity() for j in chain[1:]):
+        return None
+    index = np.array([model.joints[j].idx_q for j in chain[:3]], dtype=np.intp)
+    return index, first.translation.copy()
+
+
+_ROTATIONS = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelSpherical")
 
 
 def _check_layout(model: pin.Model) -> None:
