@@ -90,3 +90,17 @@ def test_computed_torque_on_the_full_model_tracks_far_better() -> None:
         rmse[name] = result.metrics.rmse_joint_deg
     assert rmse["full"] < rmse["paper"] / 10.0
     assert rmse["full"] < 0.003
+
+
+@pytest.mark.parametrize("payload", [0.0, 1.7])
+def test_one_newton_euler_pass_is_the_three_terms(full: FullModel, payload: float) -> None:
+    """inverse_dynamics (S^T rnea at a = S ddq + dS/dt dq) = M_r ddq + C_r dq + G_r, the
+    matrices built independently (CRBA, Coriolis matrix, generalised gravity)."""
+    for q, dq, ddq in _states(20, seed=11):
+        terms = (
+            full.mass_matrix(q, payload) @ ddq
+            + full.coriolis_matrix(q, dq, payload) @ dq
+            + full.gravity(q, payload)
+        )
+        tau = full.inverse_dynamics(q, dq, ddq, payload)
+        assert np.abs(tau - terms).max() <= 1e-12 * max(1.0, np.abs(terms).max())

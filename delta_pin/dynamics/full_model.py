@@ -96,9 +96,9 @@ class FullModel:
         key = (qa.tobytes(), mass)
         if key == self._key:
             return self._state
-        try:
-            qf = self.delta.assemble(qa)
-        except InvalidInputError as exc:  # the state left the model's working mode
+        try:  # the dynamics of the closed loop hold on either elbow branch: no mode check
+            qf = self.delta.assemble(qa, working_mode=False)
+        except InvalidInputError as exc:  # the state left the arms' range or the workspace
             raise AssemblyError(qa, str(exc)) from None
         m, d = self._pin(mass)
         pin.computeJointJacobians(m, d, qf)
@@ -166,11 +166,20 @@ class FullModel:
     def inverse_dynamics(
         self, q: ArrayLike, dq: ArrayLike, ddq: ArrayLike, payload: float = 0.0
     ) -> Array:
-        """tau = M_r ddq + C_r dq + G_r [N m], (3,)."""
+        """tau = M_r ddq + C_r dq + G_r [N m], (3,), in one recursive Newton-Euler pass:
+        S^T rnea(q, v, a) with v = S dq and a = S ddq + dS/dt dq, where dS/dt dq =
+        [0; -J_p^-1 dJ/dt v] (equal to the three terms' sum to rounding)."""
+        st = self._at(q, payload)
         dqa, ddqa = vector("dq", dq, 3, "rad/s"), vector("ddq", ddq, 3, "rad/s^2")
-        out: Array = (
-            self.mass_matrix(q, payload) @ ddqa
-            + self.coriolis_matrix(q, dqa, payload) @ dqa
-            + self.gravity(q, payload)
+        m, d, qf, s = st["m"], st["d"], st["q"], st["S"]
+        v = s @ dqa
+        pin.forwardKinematics(m, d, qf, v, np.zeros(m.nv))
+        pin.updateFramePlacements(m, d)
+        acc = pin.getFrameClassicalAcceleration
+        jdot_v = np.concatenate(
+            [acc(m, d, a, _WORLD).linear - acc(m, d, b, _WORLD).linear for a, b in self._frames]
         )
+        a_tree = s @ ddqa
+        a_tree[self._pas] -= st["Jp_inv"] @ jdot_v
+        out: Array = s.T @ pin.rnea(m, d, qf, v, a_tree)
         return out
