@@ -49,6 +49,23 @@ CONTROLLER_STYLE: dict[str, tuple[str, str]] = {
     "computed-torque": ("tab:orange", "Computed torque"),
 }
 _DPI = 110
+#: Fixed margins (fractions of the figure) per layout: matplotlib's "constrained" layout took
+#: 60 % of a figure's time (Fig. 8: 1.69 s, 0.66 s with these margins; reproduce draws ten).
+_MARGINS: dict[str, dict[str, float]] = {
+    "column": {"left": 0.1, "right": 0.97, "bottom": 0.08, "top": 0.915, "hspace": 0.12},
+    "grid": {
+        "left": 0.075, "right": 0.985, "bottom": 0.07, "top": 0.905, "hspace": 0.12,
+        "wspace": 0.24,
+    },
+    "3d": {"left": 0.02, "right": 0.95, "bottom": 0.03, "top": 0.93},
+}  # fmt: skip
+
+
+def _figure(width: float, height: float, margins: str) -> Figure:
+    """A figure of width x height [inch] with the fixed margins of ``margins``."""
+    fig = Figure(figsize=(width, height))
+    fig.subplots_adjust(**_MARGINS[margins])
+    return fig
 
 
 def save_figure(fig: Figure, path: str | Path, dpi: int = _DPI) -> Path:
@@ -96,7 +113,7 @@ def trajectory_figure(
     """Fig. 4: the desired platform position x, y, z [m] against time [s], the
     payload intervals of scenario 2 shaded."""
     ref = trajectory.precompute(dt)
-    fig = Figure(figsize=(8.0, 6.0), layout="constrained")
+    fig = _figure(8.0, 6.0, "column")
     axes = fig.subplots(3, 1, sharex=True)
     for i, (ax, axis) in enumerate(zip(axes, "xyz", strict=True)):
         ax.plot(ref.t, ref.x[:, i], color="tab:blue", lw=1.4, label=f"{axis}_d")
@@ -125,7 +142,7 @@ def path_3d_figure(
     """Fig. 5: the desired path in 3D [m]; red where the payload is carried
     (scenario 2), blue elsewhere; the named points are marked."""
     ref = trajectory.precompute(dt)
-    fig = Figure(figsize=(7.0, 6.0), layout="constrained")
+    fig = _figure(7.0, 6.0, "3d")
     ax = fig.add_subplot(projection="3d")
     flags = ref.payload
     # Split the path into runs of equal flag, each drawn in its colour (sharing end points).
@@ -177,7 +194,7 @@ def tracking_error_figure(runs: Mapping[str, RunResult], title: str | None = Non
     e_x, e_y, e_z [mm]; right column: joint errors e_q1..e_q3 [deg]. ``runs`` maps a
     controller name to its result (same scenario)."""
     items = _check_runs(runs)
-    fig = Figure(figsize=(11.0, 7.5), layout="constrained")
+    fig = _figure(11.0, 7.5, "grid")
     axes = fig.subplots(3, 2, sharex=True)
     intervals = items[0].trajectory.payload_intervals if items[0].scenario.carries else []
     for n, (ctrl, res) in enumerate(runs.items()):
@@ -216,7 +233,7 @@ def torque_figure(runs: Mapping[str, RunResult], title: str | None = None) -> Fi
     and the BSNN compensation term sigma_hat [N m] of the runs that have one
     (the ``"compensation"`` term; right column)."""
     items = _check_runs(runs)
-    fig = Figure(figsize=(11.0, 7.5), layout="constrained")
+    fig = _figure(11.0, 7.5, "grid")
     axes = fig.subplots(3, 2, sharex=True)
     intervals = items[0].trajectory.payload_intervals if items[0].scenario.carries else []
     any_comp = False
