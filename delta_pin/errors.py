@@ -37,7 +37,22 @@ __all__ = [
 
 
 class DeltaError(Exception):
-    """Root of every error raised by delta-pin."""
+    """Root of every error raised by delta-pin.
+
+    Every one pickles (a worker process sends it back whole): its message and its attributes
+    are restored without calling the subclass's ``__init__``, whose arguments differ.
+    """
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return _rebuild, (type(self), self.args, dict(self.__dict__))
+
+
+def _rebuild(cls: type[DeltaError], args: tuple[Any, ...], state: dict[str, Any]) -> DeltaError:
+    """The unpickled error: ``cls`` with the message ``args`` and the attributes ``state``."""
+    err = cls.__new__(cls)
+    Exception.__init__(err, *args)
+    err.__dict__.update(state)
+    return err
 
 
 class InvalidParameterError(DeltaError, ValueError):

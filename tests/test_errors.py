@@ -1,0 +1,73 @@
+"""The exceptions: one root, and every one survives pickling (a worker process sends it back
+whole: type, message and the offending data it carries)."""
+
+from __future__ import annotations
+
+import pickle
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from typing import Any
+
+import numpy as np
+import pytest
+
+import delta_pin.errors as errors
+
+Q = np.array([0.1, 0.2, 0.3])
+#: One instance of every exception of delta_pin.errors.__all__, with typical arguments.
+SAMPLES: dict[str, Any] = {
+    "DeltaError": lambda: errors.DeltaError("plain"),
+    "InvalidParameterError": lambda: errors.InvalidParameterError("L", -1.0, "positive [m]"),
+    "InvalidInputError": lambda: errors.InvalidInputError("q", [np.nan] * 3, "finite"),
+    "UnreachablePoseError": lambda: errors.UnreachablePoseError(Q, 2, None, "too far"),
+    "SingularityError": lambda: errors.SingularityError(Q, "parallel", 1e-9, 4),
+    "AssemblyError": lambda: errors.AssemblyError(Q, "the forearms cannot meet"),
+    "ModelFileError": lambda: errors.ModelFileError("/no/such.urdf", "missing"),
+    "ClosureViolationError": lambda: errors.ClosureViolationError(1e-3, 1e-6, "velocity"),
+    "SimulationDivergedError": lambda: errors.SimulationDivergedError(
+        1.5, Q, 2 * Q, "state is not finite", {"partial": [1, 2]}
+    ),
+    "JointLimitError": lambda: errors.JointLimitError(0.3, Q, Q, 1, 1.7, (-0.8, 1.6)),
+    "TrajectoryError": lambda: errors.TrajectoryError("no segments"),
+    "WorkspaceViolationError": lambda: errors.WorkspaceViolationError(2.0, Q, "outside"),
+    "ControllerConfigError": lambda: errors.ControllerConfigError("gamma", 3.0, "in (0, 2)"),
+    "ViewerError": lambda: errors.ViewerError("no browser"),
+    "RunFileError": lambda: errors.RunFileError("run.npz", "q", "missing"),
+    "OptionalDependencyError": lambda: errors.OptionalDependencyError(
+        "mujoco", "the MuJoCo plant", "pip install mujoco"
+    ),
+    "SweepSpecError": lambda: errors.SweepSpecError("[grid]", "empty", 0, "spec.toml"),
+    "SweepEngineError": lambda: errors.SweepEngineError("scheduler gone"),
+    "SizeLimitError": lambda: errors.SizeLimitError("duration", 1e12, 1e15, 1e17, 2**31),
+}
+
+
+def _same(a: BaseException, b: BaseException) -> None:
+    assert type(a) is type(b) and str(a) == str(b) and a.args == b.args
+    assert a.__dict__.keys() == b.__dict__.keys()
+    for key, value in a.__dict__.items():
+        np.testing.assert_equal(b.__dict__[key], value)
+
+
+def test_every_exception_has_a_sample() -> None:
+    assert set(SAMPLES) == set(errors.__all__)
+
+
+@pytest.mark.parametrize("name", sorted(SAMPLES))
+def test_every_exception_pickles_whole(name: str) -> None:
+    err = SAMPLES[name]()
+    assert isinstance(err, errors.DeltaError)
+    for protocol in range(2, pickle.HIGHEST_PROTOCOL + 1):
+        _same(err, pickle.loads(pickle.dumps(err, protocol)))
+
+
+def _raise(name: str) -> None:
+    raise SAMPLES[name]()
+
+
+def test_an_error_raised_in_a_spawned_worker_arrives_typed() -> None:
+    with ProcessPoolExecutor(1, mp_context=get_context("spawn")) as pool:
+        for name in ("JointLimitError", "SweepSpecError", "SizeLimitError"):
+            with pytest.raises(getattr(errors, name)) as info:
+                pool.submit(_raise, name).result()
+            _same(SAMPLES[name](), info.value)
