@@ -96,6 +96,7 @@ class RunResult:
     config: dict[str, Any] = field(default_factory=dict)
     params: DeltaParameters | None = None
     _metrics: Metrics | None = field(default=None, init=False, repr=False)
+    _configs: dict[int, tuple[Array, Array]] = field(default_factory=dict, init=False, repr=False)
 
     def __len__(self) -> int:
         return int(self.t.shape[0])
@@ -136,10 +137,13 @@ class RunResult:
             rec = int(self.config.get("record_every", 1)) or 1
             step = max(1, DEFAULT_CONFIG_EVERY // rec)
         step = positive_int("every", step)
-        dm = DeltaModel.load(self.params)
-        idx = np.arange(0, len(self), step)
-        qs = np.array([dm.assemble(self.q_true[i]) for i in idx])
-        return self.t[idx].copy(), qs
+        if step not in self._configs:  # assembled once per step (the run file and the HTML)
+            dm = DeltaModel.load(self.params)
+            idx = np.arange(0, len(self), step)
+            qs = np.array([dm.assemble(self.q_true[i], working_mode=False) for i in idx])
+            self._configs[step] = (self.t[idx], qs)
+        t, qs = self._configs[step]
+        return t.copy(), qs.copy()
 
     # -- export -----------------------------------------------------------------------
 
