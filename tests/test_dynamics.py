@@ -306,6 +306,15 @@ def test_bad_input_raises_typed_errors(distributed: FullPlant) -> None:
     with pytest.raises(InvalidParameterError) as pinfo:
         Payload(-1.0)
     assert "payload.mass" in str(pinfo.value)
+    for bad_payload in (
+        lambda: Payload(2e4),  # above MAX_PAYLOAD_MASS
+        lambda: Payload(1.0, com=(0.0, 0.0, 150.0)),  # beyond MAX_PAYLOAD_LEVER
+        lambda: Payload(1.0, com=(80.0, 80.0, 0.0)),  # each coordinate inside, the lever not
+        lambda: Payload(1.0, inertia=((1e9, 0, 0), (0, 1e9, 0), (0, 0, 1e9))),
+    ):
+        with pytest.raises(InvalidParameterError, match="payload"):
+            bad_payload()
+    assert Payload(1e4, com=(0.0, 0.0, 99.0)).mass == 1e4  # the bounds themselves are valid
     with pytest.raises(InvalidParameterError):
         PM.gravity(np.zeros(3), payload=-0.5)
     q = plant.q.copy()

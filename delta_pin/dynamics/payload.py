@@ -8,6 +8,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InvalidParameterError
+from ..robot.loads import check_payload_inertia
 from ..validation import non_negative, numbers
 
 __all__ = ["Payload"]
@@ -15,9 +16,11 @@ __all__ = ["Payload"]
 
 @dataclass(frozen=True)
 class Payload:
-    """mass [kg] (>= 0); com [m]: its centre of mass in the platform frame; inertia
-    [kg m^2]: its rotational inertia about its centre of mass (3x3, symmetric positive
-    semi-definite). The simplified model sees only the mass."""
+    """mass [kg] in [0, :data:`~delta_pin.robot.loads.MAX_PAYLOAD_MASS`]; com [m]: its centre
+    of mass in the platform frame, within :data:`~delta_pin.robot.loads.MAX_PAYLOAD_LEVER`
+    of the platform centre; inertia [kg m^2]: its rotational inertia about its centre of mass
+    (3x3, symmetric positive semi-definite, finite and bounded). The simplified model sees
+    only the mass."""
 
     mass: float
     com: tuple[float, float, float] = (0.0, 0.0, 0.0)
@@ -38,6 +41,7 @@ class Payload:
             or np.linalg.eigvalsh(0.5 * (ine + ine.T)).min() < -1e-12
         ):
             raise InvalidParameterError("payload.inertia", self.inertia, valid)
+        check_payload_inertia(self, self.pin_inertia())  # the bounds of a robot's masses
 
     @classmethod
     def box(

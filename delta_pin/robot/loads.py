@@ -19,6 +19,7 @@ __all__ = [
     "InverseDynamics",
     "MAX_PAYLOAD_MASS",
     "MAX_PAYLOAD_LEVER",
+    "check_payload_inertia",
     "payload_inertia",
     "platform_wrench",
 ]
@@ -70,11 +71,13 @@ def payload_inertia(payload: Any) -> pin.Inertia:
         except InvalidParameterError:
             raise InvalidParameterError("payload", payload, what) from None
         inertia = pin.Inertia(mass, np.zeros(3), np.zeros((3, 3)))
-    _check_inertia(payload, inertia)
+    check_payload_inertia(payload, inertia)
     return inertia
 
 
-def _check_inertia(payload: Any, inertia: pin.Inertia) -> None:
+def check_payload_inertia(payload: Any, inertia: pin.Inertia) -> None:
+    """:class:`InvalidParameterError` naming ``payload`` unless ``inertia`` is within the bounds
+    of :func:`payload_inertia`."""
     mass = float(inertia.mass)
     lever = np.asarray(inertia.lever, dtype=float)
     rot = np.asarray(inertia.inertia, dtype=float)
