@@ -45,9 +45,8 @@ HOSTILE_FOR = {
     "--controllers": ("nope",),
     "--x": ("3",),
 }
-#: Never drawn as hostile: they would make a valid run that lasts (a plant step of 1e-9 s
-#: is a billion steps a second: allowed, and slow).
-NOT_HOSTILE = {"--plant-dt": ("1e-9", "1e-320", "-6e-1")}
+#: Never drawn as hostile for the option: "-6e-1" reads as another option there.
+NOT_HOSTILE = {"--plant-dt": ("-6e-1",)}
 #: Hostile values whose fix is in another part of the package (issue 10), left out here
 #: until it is merged: kinematics overflows at 1e308 (item 7, robot/), a truncated run
 #: file is a BadZipFile (item 5, sim/record.py). Empty this once they are in.

@@ -455,6 +455,9 @@ def test_cli_simulate_summary_and_errors(capsys: pytest.CaptureFixture[str]) -> 
     assert main(["simulate", "--payload-mass", "2", "--no-progress"]) == 1  # needs scenario 2
     assert main(["simulate", "--plant-dt", "0.0003", "--no-progress"]) == 1
     assert "whole multiple" in capsys.readouterr().err
+    for tiny in ("1e-9", "1e-320"):  # a billion steps a second: refused before any step
+        assert main(["simulate", "--plant-dt", tiny, "--no-progress"]) == 1
+        assert "at most 10000 plant steps a control period" in capsys.readouterr().err
 
 
 class _ModelThatFails(ctl.PD):

@@ -83,8 +83,20 @@ def make_model(params: DeltaParameters | None = None) -> PaperModel:
     return PaperModel(params)
 
 
+#: The most plant steps in one control period (1e-7 s at 1 kHz): a finer step would run for
+#: hours at about 0.1 ms a step, and no scheme here needs it.
+MAX_SUBSTEPS = 10_000
+
+
 def _substeps(plant_dt: float, control_dt: float) -> int:
     ratio = control_dt / plant_dt
+    if ratio > MAX_SUBSTEPS + 0.5:
+        raise InvalidParameterError(
+            "plant dt",
+            plant_dt,
+            f"at least control_dt / {MAX_SUBSTEPS} = {control_dt / MAX_SUBSTEPS:g} s "
+            f"(at most {MAX_SUBSTEPS} plant steps a control period; this one gives {ratio:.3g})",
+        )
     n = int(round(ratio))
     if n < 1 or abs(ratio - n) > 1e-9 * max(1.0, ratio):
         raise InvalidParameterError(
