@@ -9,7 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from ..dynamics.integrator import INTEGRATORS
-from ..dynamics.registry import PLANTS
+from ..dynamics.registry import CONTROLLER_MODELS, PLANTS
 from ..errors import InvalidParameterError
 from ..robot.model import MASS_MODELS
 from ..sim.scenarios import SCENARIOS
@@ -99,6 +99,14 @@ def add_simulate(sub: argparse._SubParsersAction) -> Runner:
         choices=MASS_MODELS,
         default="distributed",
         help="full plant only: rods with their inertia (default) or the paper's lumped masses",
+    )
+    p.add_argument(
+        "--controller-model",
+        choices=tuple(CONTROLLER_MODELS),
+        default="paper",
+        help="the model-based controllers' model: "
+        + "; ".join(f"{k}: {v}" for k, v in CONTROLLER_MODELS.items())
+        + " (default paper)",
     )
     p.add_argument(
         "--payload-mass",
@@ -209,6 +217,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
             plant_dt=args.plant_dt,
             integrator=args.integrator,
             mass_model=args.mass_model,
+            controller_model=args.controller_model,
             duration=args.duration,
             controller_options=options,
             progress=None if args.no_progress else progress,

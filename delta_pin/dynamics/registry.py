@@ -1,4 +1,5 @@
-"""The plants, by name: one registry that :func:`make_plant`, the command line and the
+"""The plants, and the models a model-based controller may be given, by name: the registries
+that :func:`make_plant`, :func:`make_controller_model`, the command line, the sweeps and the
 run files read."""
 
 from __future__ import annotations
@@ -14,8 +15,10 @@ from ..robot.model import MASS_MODELS
 from ..robot.parameters import DeltaParameters
 from ..validation import choice, known_keys, positive
 from .base import Plant
+from .full_model import FullModel
 from .full_plant import FullPlant
 from .mujoco_plant import MujocoPlant
+from .paper_model import PaperModel
 from .simplified_plant import SimplifiedPlant
 
 __all__ = [
@@ -28,7 +31,29 @@ __all__ = [
     "plant_name",
     "plant_config",
     "default_plant_dt",
+    "CONTROLLER_MODELS",
+    "make_controller_model",
 ]
+
+#: The models of the model-based controllers, by name: what each is.
+CONTROLLER_MODELS: dict[str, str] = {
+    "paper": "the paper's Eq. 12 (PaperModel)",
+    "full": "the closed-loop multibody model with the mass model's rods (FullModel)",
+}
+
+
+def make_controller_model(
+    kind: str = "paper",
+    params: DeltaParameters | None = None,
+    mass_model: str = "distributed",
+) -> PaperModel | FullModel:
+    """The model a model-based controller is given: ``kind`` of :data:`CONTROLLER_MODELS`,
+    of the robot ``params`` (``None``: the paper's); ``mass_model`` ("distributed" or
+    "lumped") for ``"full"``. :class:`InvalidParameterError` for another kind."""
+    choice("controller_model", kind, CONTROLLER_MODELS)
+    if kind == "full":
+        return FullModel(params=params, mass_model=choice("mass_model", mass_model, MASS_MODELS))
+    return PaperModel(params)
 
 
 @dataclass(frozen=True)

@@ -21,9 +21,11 @@ from typing import Any, Protocol
 import numpy as np
 
 from ..dynamics import FullPlant, Plant, SimplifiedPlant
+from ..dynamics.full_model import FullModel
 from ..dynamics.paper_model import PaperModel
 from ..dynamics.registry import (
     default_plant_dt,
+    make_controller_model,
     make_plant,
     plant_config,
     plant_name,
@@ -77,10 +79,14 @@ class ControllerLike(Protocol):
     def terms(self) -> Mapping[str, Array]: ...
 
 
-def make_model(params: DeltaParameters | None = None) -> PaperModel:
-    """The dynamics model handed to model-based controllers: the paper's Eq. 12
-    (a :class:`controllers.DynamicsModel`), whatever the plant."""
-    return PaperModel(params)
+def make_model(
+    params: DeltaParameters | None = None, kind: str = "paper", mass_model: str = "distributed"
+) -> PaperModel | FullModel:
+    """The dynamics model handed to model-based controllers (a
+    :class:`controllers.DynamicsModel`), whatever the plant: by default the paper's Eq. 12;
+    ``kind="full"``: the closed-loop multibody model with ``mass_model``'s rods
+    (:func:`~delta_pin.dynamics.registry.make_controller_model`)."""
+    return make_controller_model(kind, params, mass_model)
 
 
 #: The most plant steps in one control period (1e-7 s at 1 kHz): a finer step would run for
@@ -333,6 +339,7 @@ def simulate(
     plant_dt: float | None = None,
     integrator: str = "rk4",
     mass_model: str = "distributed",
+    controller_model: str = "paper",
     duration: float | None = None,
     params: DeltaParameters | None = None,
     controller_options: Mapping[str, Any] | None = None,
@@ -355,6 +362,8 @@ def simulate(
         control_dt: control period [s]. plant_dt: the plant's step [s] (default
             :func:`~delta_pin.dynamics.registry.default_plant_dt`).
         integrator, mass_model: see :func:`~delta_pin.dynamics.registry.make_plant`.
+        controller_model: the model-based controllers' model, "paper" (Eq. 12) or "full"
+            (the closed loop with ``mass_model``'s rods): :func:`make_model`.
         duration: simulated time [s] (default: the trajectory's).
         params: the robot (``None``: the paper's).
         controller_options: keyword arguments of the controller (gains, order, ...).
@@ -381,9 +390,8 @@ def simulate(
         params=params,
         **dict(plant_options or {}),
     )
-    ctrl = ctl.make_controller(
-        controller, make_model(params), dt=dt_c, **dict(controller_options or {})
-    )
+    model = make_model(params, controller_model, mass_model)
+    ctrl = ctl.make_controller(controller, model, dt=dt_c, **dict(controller_options or {}))
     return run_closed_loop(
         plant_obj,
         ctrl,

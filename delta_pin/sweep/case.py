@@ -88,12 +88,10 @@ def controller_model(config: Mapping[str, Any]) -> Any:
     """The model of a case's model-based controllers (``controller_model``): the paper's
     Eq. 12 or the full closed loop with ``mass_model``'s rods, both on the robot of
     ``model_error.*`` (:func:`~delta_pin.sweep.cases.model_parameters`)."""
-    from ..dynamics import FullModel, PaperModel
+    from ..dynamics.registry import make_controller_model
 
-    params = model_parameters(config)
-    if config.get("controller_model", "paper") == "full":
-        return FullModel(params=params, mass_model=config["mass_model"])
-    return PaperModel(params)
+    kind = config.get("controller_model", "paper")
+    return make_controller_model(kind, model_parameters(config), config["mass_model"])
 
 
 def _schedule(case: Case, cycle: dict[str, Any], scenario: Any) -> tuple[dict[str, Any], Any]:

@@ -14,6 +14,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+from ..dynamics.registry import CONTROLLER_MODELS as _CONTROLLER_MODELS
 from ..errors import InvalidParameterError
 from ..validation import choice, non_negative, positive, positive_int, positive_or_none, real
 
@@ -31,7 +32,7 @@ __all__ = [
 #: Plant kinds of a sweep (``mujoco`` needs the optional MuJoCo package).
 PLANTS: tuple[str, ...] = ("simplified", "full", "mujoco")
 #: Models of the model-based controllers: the paper's Eq. 12, or the full closed loop.
-CONTROLLER_MODELS: tuple[str, ...] = ("paper", "full")
+CONTROLLER_MODELS: tuple[str, ...] = tuple(_CONTROLLER_MODELS)
 #: DeltaParameters fields whose relative error a spec may set for the controllers' model.
 MODEL_ERROR_FIELDS: tuple[str, ...] = (
     "L",
