@@ -186,8 +186,13 @@ class BSNN:
         Returns:
             sigma_hat before the update, shape (n_networks,).
         """
-        fast = self._learn_quadratic if self.order == 3 else self._learn_any
-        return np.array(fast(x.tolist(), target_error.tolist()))
+        return np.array(self.learn_floats(x.tolist(), target_error.tolist()))
+
+    def learn_floats(self, x: list[float], target_error: list[float]) -> list[float]:
+        """:meth:`learn` on lists of Python floats (the controller's per-step path)."""
+        if self.order == 3:
+            return self._learn_quadratic(x, target_error)
+        return self._learn_any(x, target_error)
 
     def _learn_any(self, x: list[float], target_error: list[float]) -> list[float]:
         """:meth:`learn` of any order, on Python floats."""
@@ -246,6 +251,17 @@ class BSNN:
 
 # --------------------------------------------------------------------------------------
 # The controller (Eq. 13)
+
+
+def _errors(q: Any, dq: Any, q_d: Any, dq_d: Any) -> tuple[list[float], list[float]]:
+    """(q_d - q, dq_d - dq) as lists of three floats, or :class:`InvalidInputError`."""
+    arrays = [np.asarray(v, dtype=float) for v in (q, dq, q_d, dq_d)]
+    for name, arr, value in zip(
+        ("q", "dq", "q_d", "dq_d"), arrays, (q, dq, q_d, dq_d), strict=True
+    ):
+        if arr.shape != (N_JOINTS,):
+            raise InvalidInputError(name, value, f"shape ({N_JOINTS},), got {arr.shape}")
+    return (arrays[2] - arrays[0]).tolist(), (arrays[3] - arrays[1]).tolist()
 
 
 class PDBSNN(Controller):
@@ -352,14 +368,26 @@ class PDBSNN(Controller):
     ) -> Array:
         """tau = Kp e + Kd de + sigma_hat [N m] (Eq. 13) with the a-priori output, then one
         update (Eq. 16) at the same input."""
-        e = q_d - q
-        feedback = self.kp * e + self.kd * (dq_d - dq)
-        if not math.isfinite(sum(feedback.tolist())):  # keep NaN and inf out of the weights
+        # on Python floats: numpy's cost per call exceeds three joints' arithmetic (the same
+        # IEEE operations as the array expressions, so the same bits)
+        try:
+            e = [a - b for a, b in zip(q_d.tolist(), q.tolist(), strict=True)]
+            de = [a - b for a, b in zip(dq_d.tolist(), dq.tolist(), strict=True)]
+        except (AttributeError, TypeError, ValueError):  # not arrays of three floats
+            e, de = _errors(q, dq, q_d, dq_d)
+        kp, kd = self.kp.tolist(), self.kd.tolist()
+        fb = [kp[i] * e[i] + kd[i] * de[i] for i in range(3)]
+        if not math.isfinite(fb[0] + fb[1] + fb[2]):  # keep NaN and inf out of the weights
             raise_not_finite(("q", "dq", "q_d", "dq_d"), (q, dq, q_d, dq_d))
-        target = self.error_gain * e if self._use_error else feedback
-        sigma_hat = self.network.learn(self.input_scale * e, target)
-        self._terms = {"feedback": feedback, "compensation": sigma_hat}
-        return feedback + sigma_hat
+        if self._use_error:
+            ke = self.error_gain.tolist()
+            target = [ke[0] * e[0], ke[1] * e[1], ke[2] * e[2]]
+        else:
+            target = fb
+        sc = self.input_scale.tolist()
+        sigma = self.network.learn_floats([sc[0] * e[0], sc[1] * e[1], sc[2] * e[2]], target)
+        self._terms = {"feedback": np.array(fb), "compensation": np.array(sigma)}
+        return np.array([fb[0] + sigma[0], fb[1] + sigma[1], fb[2] + sigma[2]])
 
     def _describe(self) -> str:
         return (

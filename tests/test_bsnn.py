@@ -218,6 +218,38 @@ def test_unrolled_order_three_equals_the_loops_to_the_bit(
     assert fast._w == loops._w
 
 
+@settings(max_examples=100, deadline=None)
+@given(
+    state=arrays(np.float64, (4, 3), elements=st.floats(-0.1, 0.1)),
+    training=st.sampled_from(("error", "feedback")),
+    steps=st.integers(1, 4),
+)
+def test_the_controller_step_is_eq_13_in_numpy_to_the_bit(
+    state: np.ndarray, training: str, steps: int
+) -> None:
+    """PDBSNN.step on Python floats = the array expressions of Eqs. 13 and 16, bit for bit,
+    over a few steps (the weights carry over), and a wrong shape is a typed error."""
+    kw = {"kp": [900.0, 1045.0, 1100.0], "kd": [50.0, 63.0, 70.0], "training": training}
+    if training == "error":
+        kw["error_gain"] = [2.0, 3.0, 4.0]
+    ctrl, twin = PDBSNN(**kw), PDBSNN(**kw)
+    q, dq, q_d, dq_d = state
+    for k in range(steps):
+        qk = q + 0.01 * k
+        e = q_d - qk
+        fb = twin.kp * e + twin.kd * (dq_d - dq)
+        target = twin.error_gain * e if training == "error" else fb
+        sigma = twin.network.learn(twin.input_scale * e, target)
+        tau = ctrl.step(0.0, qk, dq, q_d, dq_d, np.zeros(3))
+        assert np.array_equal(tau, fb + sigma)
+        assert np.array_equal(ctrl.terms["feedback"], fb)
+        assert np.array_equal(ctrl.terms["compensation"], sigma)
+    with pytest.raises(InvalidInputError, match="shape"):
+        ctrl.step(0.0, np.zeros(2), dq, q_d, dq_d, np.zeros(3))
+    with pytest.raises(InvalidInputError):
+        ctrl.step(0.0, np.zeros((3, 1)), dq, q_d, dq_d, np.zeros(3))
+
+
 def test_update_only_touches_the_active_weights() -> None:
     net = BSNN(order=3)
     x = np.array([0.05, -1.5, 1.5])
