@@ -145,9 +145,10 @@ def test_readme_study_2_table_is_the_report() -> None:
     data = json.loads((DOCS / "robustness.json").read_text())
     rows = _rows(_section("Study 2: robustness, Monte Carlo"), "controller")
     assert {r[0] for r in rows} == set(data)
-    for name, cases, rmse, rest in rows:
+    for name, cases, diverged, rmse, rest in rows:
         d = data[name]
         assert int(cases) == d["cases"]
+        assert int(diverged) == d["diverged"] + d["errors"]  # neither an ok run
         median, spread = rmse.split(" ", 1)
         lo, hi = spread.strip("()").split("-")
         s = d["rmse_joint_deg"]
