@@ -11,7 +11,8 @@ machine the host's speed moves by a factor 2 between hours, and the Python parts
 the C++ floor. Printed per process: the run and the floor per control period [us] and the
 overhead run / floor - 1. With ``--against``, the recorded arrays of both (angles,
 velocities, platform positions, torques, over the same window, on both plants with PD, PD +
-BSNN, PID and computed torque) are compared and must be equal to the last bit.
+BSNN, PID and computed torque on the paper's model) are compared and must be equal to the
+last bit (the exit status is 1 if not).
 
 Run: python benchmarks/bench_overhead.py [--against REV] [--rounds 3] [--duration 3]
 """
@@ -131,6 +132,8 @@ def main() -> None:
         finally:
             subprocess.run([*git, "worktree", "remove", "--force", str(other)], check=False)
     print(f"recorded arrays equal to the last bit in both: {len(digests) == 1}")
+    if len(digests) != 1:
+        sys.exit(1)
 
 
 if __name__ == "__main__":

@@ -234,8 +234,9 @@ class BSNN:
             a1 = (c10 * xi + c11) * xi + c12
             a2 = (c20 * xi + c21) * xi + c22
             i0, i1, i2 = actives[p]
-            sigma_hat = a0 * wj[i0] + a1 * wj[i1] + a2 * wj[i2]
-            step = gamma * tj / (a0 * a0 + a1 * a1 + a2 * a2)  # >= 1/3 (partition of unity)
+            # the loops' sums start from 0.0 (which turns a -0.0 into +0.0): so do these
+            sigma_hat = 0.0 + a0 * wj[i0] + a1 * wj[i1] + a2 * wj[i2]
+            step = gamma * tj / (0.0 + a0 * a0 + a1 * a1 + a2 * a2)  # >= 1/3 (unity partition)
             wj[i0] += step * a0
             wj[i1] += step * a1
             wj[i2] += step * a2

@@ -50,7 +50,9 @@ class DeltaError(Exception):
 def _rebuild(cls: type[DeltaError], args: tuple[Any, ...], state: dict[str, Any]) -> DeltaError:
     """The unpickled error: ``cls`` with the message ``args`` and the attributes ``state``."""
     err = cls.__new__(cls)
-    Exception.__init__(err, *args)
+    # the built-in base's own initialiser (ImportError sets msg, OSError errno and strerror)
+    builtin = next(b for b in cls.__mro__ if not issubclass(b, DeltaError))
+    builtin.__init__(err, *args)
     err.__dict__.update(state)
     return err
 

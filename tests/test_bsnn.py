@@ -214,8 +214,19 @@ def test_unrolled_order_three_equals_the_loops_to_the_bit(
     fast, loops = BSNN(order=3), BSNN(order=3)
     fast.weights = loops.weights = w
     xs, ts = x.tolist(), sigma_tilde.tolist()
-    assert fast._learn_quadratic(xs, ts) == loops._learn_any(xs, ts)
-    assert fast._w == loops._w
+    bits = lambda v: np.array(v).tobytes()  # noqa: E731 - tells -0.0 from 0.0
+    assert bits(fast._learn_quadratic(xs, ts)) == bits(loops._learn_any(xs, ts))
+    assert bits(fast._w) == bits(loops._w)
+
+
+def test_unrolled_order_three_keeps_the_loops_signed_zeros() -> None:
+    fast, loops = BSNN(order=3), BSNN(order=3)
+    fast.weights = loops.weights = np.full((3, 12), -0.0)
+    x, t = [0.1, -0.2, 0.3], [0.0, -0.0, 0.0]
+    assert (
+        np.array(fast._learn_quadratic(x, t)).tobytes()
+        == np.array(loops._learn_any(x, t)).tobytes()
+    )
 
 
 @settings(max_examples=100, deadline=None)
@@ -241,9 +252,9 @@ def test_the_controller_step_is_eq_13_in_numpy_to_the_bit(
         target = twin.error_gain * e if training == "error" else fb
         sigma = twin.network.learn(twin.input_scale * e, target)
         tau = ctrl.step(0.0, qk, dq, q_d, dq_d, np.zeros(3))
-        assert np.array_equal(tau, fb + sigma)
-        assert np.array_equal(ctrl.terms["feedback"], fb)
-        assert np.array_equal(ctrl.terms["compensation"], sigma)
+        assert tau.tobytes() == (fb + sigma).tobytes()
+        assert ctrl.terms["feedback"].tobytes() == fb.tobytes()
+        assert ctrl.terms["compensation"].tobytes() == sigma.tobytes()
     with pytest.raises(InvalidInputError, match="shape"):
         ctrl.step(0.0, np.zeros(2), dq, q_d, dq_d, np.zeros(3))
     with pytest.raises(InvalidInputError):

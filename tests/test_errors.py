@@ -44,6 +44,8 @@ SAMPLES: dict[str, Any] = {
 
 def _same(a: BaseException, b: BaseException) -> None:
     assert type(a) is type(b) and str(a) == str(b) and a.args == b.args
+    for builtin in ("msg", "errno", "strerror", "filename"):  # ImportError's, OSError's
+        assert getattr(a, builtin, None) == getattr(b, builtin, None)
     assert a.__dict__.keys() == b.__dict__.keys()
     for key, value in a.__dict__.items():
         np.testing.assert_equal(b.__dict__[key], value)

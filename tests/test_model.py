@@ -313,15 +313,13 @@ def test_payloads_are_physical(dm: DeltaModel) -> None:
     from delta_pin import Payload
 
     q = kin.inverse_kinematics([0.0, 0.0, -0.65])
-    for payload in (
-        1e308,
-        -1.0,
-        Payload(1e308),
-        pin.Inertia(1.0, np.array([1e3, 0, 0]), np.eye(3)),
-    ):
+    for payload in (1e308, -1.0, pin.Inertia(1.0, np.array([1e3, 0, 0]), np.eye(3))):
         with pytest.raises(InvalidParameterError) as info:
             dm.statics(q, payload)
         assert info.value.name == "payload"
+    with pytest.raises(InvalidParameterError) as info:
+        Payload(1e308)  # refused where it is made, with the same bounds
+    assert info.value.name == "payload"
     held = dm.statics(q, 1e4)
     np.testing.assert_allclose(held.closure_forces.sum(axis=0)[2], (1e4 + dm.params.m_p) * 9.81)
 

@@ -92,7 +92,7 @@ payloads = st.one_of(
         st.lists(finite_floats(), min_size=3, max_size=3),
         st.lists(finite_floats(), min_size=3, max_size=3),
     ),
-    st.builds(delta_pin.Payload, st.floats(0.0, 1e308)),
+    st.builds(delta_pin.Payload, st.floats(0.0, 1e4)),  # larger ones are refused when made
 )
 
 

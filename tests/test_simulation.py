@@ -485,7 +485,7 @@ def test_an_error_of_the_controller_model_keeps_the_run_so_far() -> None:
 def test_simulate_hands_the_full_model_to_model_based_controllers() -> None:
     """controller_model="full": computed torque on the closed-loop multibody model tracks the
     full plant far better than on the paper's Eq. 12 (study 1: 15 times at the paper's speed);
-    an unknown model is refused before anything runs."""
+    an unknown model is refused before the plant is built."""
     full = simulate("computed-torque", "full", 1, duration=1.0, controller_model="full")
     paper = simulate("computed-torque", "full", 1, duration=1.0)
     assert "FullModel" in full.config["controller"]["repr"]

@@ -98,7 +98,8 @@ def add_simulate(sub: argparse._SubParsersAction) -> Runner:
         "--mass-model",
         choices=MASS_MODELS,
         default="distributed",
-        help="full plant only: rods with their inertia (default) or the paper's lumped masses",
+        help="the full plant's rods, and those of --controller-model full: with their inertia "
+        "(default) or the paper's lumped masses",
     )
     p.add_argument(
         "--controller-model",

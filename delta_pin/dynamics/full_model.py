@@ -116,7 +116,7 @@ class FullModel:
         try:  # the dynamics of the closed loop hold on either elbow branch: no mode check
             qf = self.delta.assemble(qa, working_mode=False)
         except InvalidInputError as exc:  # the state left the arms' range or the workspace
-            raise AssemblyError(qa, str(exc)) from None
+            raise AssemblyError(qa.copy(), str(exc)) from None
         m, d = self._pin(mass)
         pin.computeJointJacobians(m, d, qf)
         pin.updateFramePlacements(m, d)

@@ -249,7 +249,7 @@ class FullPlant:
         self.time += self.dt
         q, v = self.q, self.v
         qs = q.tolist()
-        if not math.isfinite(sum(qs) + sum(v.tolist())):  # NaN or inf: the cheap test
+        if not math.isfinite(sum(qs) + sum(v.tolist())):  # NaN, inf (or an overflowing sum)
             self._check_finite()
         if self._limited:
             lo, hi = self._bounds
@@ -278,12 +278,9 @@ class FullPlant:
             self._diverged(f"projection failed: {exc}")
 
     def _check_finite(self) -> None:
-        """:class:`SimulationDivergedError` if the state is not finite or so large that the
-        sum of its coordinates overflows (some of them near 1e308)."""
+        """:class:`SimulationDivergedError` if the state holds NaN or inf."""
         if not (np.isfinite(self.q).all() and np.isfinite(self.v).all()):
             self._diverged("state is not finite")
-        if not math.isfinite(sum(self.q.tolist()) + sum(self.v.tolist())):
-            self._diverged("state overflows (coordinates near 1e308)")
 
     def _check_divergence(self) -> None:
         self._check_finite()

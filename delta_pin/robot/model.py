@@ -411,7 +411,7 @@ def _slide_layout(model: pin.Model, frame: int) -> tuple[NDArray[np.intp], Array
     joints that do not move their origin and by identity placements; else ``None``."""
     chain = []
     j = model.frames[frame].parentJoint
-    if not model.frames[frame].placement.isIdentity():
+    if not _exactly_identity(model.frames[frame].placement):
         return None
     while j > 0:
         chain.append(j)
@@ -423,13 +423,18 @@ def _slide_layout(model: pin.Model, frame: int) -> tuple[NDArray[np.intp], Array
     first = model.jointPlacements[chain[0]]
     if not np.array_equal(first.rotation, np.eye(3)):
         return None
-    if not all(model.jointPlacements[j].isIdentity() for j in chain[1:]):
+    if not all(_exactly_identity(model.jointPlacements[j]) for j in chain[1:]):
         return None
     index = np.array([model.joints[j].idx_q for j in chain[:3]], dtype=np.intp)
     return index, first.translation.copy()
 
 
 _ROTATIONS = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelSpherical")
+
+
+def _exactly_identity(placement: pin.SE3) -> bool:
+    """The placement is the identity to the bit (``SE3.isIdentity`` allows 1e-12)."""
+    return bool(np.array_equal(placement.homogeneous, np.eye(4)))
 
 
 def _check_layout(model: pin.Model) -> None:

@@ -24,6 +24,7 @@ from ..dynamics import FullPlant, Plant, SimplifiedPlant
 from ..dynamics.full_model import FullModel
 from ..dynamics.paper_model import PaperModel
 from ..dynamics.registry import (
+    CONTROLLER_MODELS,
     default_plant_dt,
     make_controller_model,
     make_plant,
@@ -41,7 +42,7 @@ from ..robot.parameters import DeltaParameters
 from ..trajectory.cycle import CartesianTrajectory, SampledReference, default_cycle
 from ..trajectory.io import load_cycle
 from ..typing import Array
-from ..validation import positive, positive_int, positive_or_none
+from ..validation import choice, positive, positive_int, positive_or_none
 from .plan import check_control_dt, run_periods
 from .recorder import Recorder
 from .results import DEFAULT_CONFIG_EVERY, RunResult, run_name
@@ -98,7 +99,7 @@ def _substeps(plant_dt: float, control_dt: float) -> int:
     ratio = control_dt / plant_dt
     if ratio > MAX_SUBSTEPS + 0.5:
         raise InvalidParameterError(
-            "plant dt",
+            "plant.dt",
             plant_dt,
             f"at least control_dt / {MAX_SUBSTEPS} = {control_dt / MAX_SUBSTEPS:g} s "
             f"(at most {MAX_SUBSTEPS} plant steps a control period; this one gives {ratio:.3g})",
@@ -382,6 +383,7 @@ def simulate(
     dt_c = check_control_dt(traj, control_dt, duration)
     run_periods(traj, dt_c, duration, max_bytes)
     dt_p = default_plant_dt(dt_c) if plant_dt is None else positive("plant_dt", plant_dt, "s")
+    choice("controller_model", controller_model, CONTROLLER_MODELS)
     plant_obj = make_plant(
         plant,
         dt=dt_p,
@@ -390,7 +392,9 @@ def simulate(
         params=params,
         **dict(plant_options or {}),
     )
-    model = make_model(params, controller_model, mass_model)
+    # only a model-based controller gets (and so costs) the chosen model
+    kind = controller_model if controller in ctl.MODEL_BASED else "paper"
+    model = make_model(params, kind, mass_model)
     ctrl = ctl.make_controller(controller, model, dt=dt_c, **dict(controller_options or {}))
     return run_closed_loop(
         plant_obj,
