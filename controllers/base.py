@@ -25,6 +25,7 @@ This module imports nothing from delta_pin except :mod:`delta_pin.errors`.
 from __future__ import annotations
 
 import math
+import operator
 from abc import ABC, abstractmethod
 from typing import Any, Protocol, runtime_checkable
 
@@ -154,6 +155,20 @@ def gain_vector(name: str, value: Any, *, positive: bool = False) -> Array:
         raise ControllerConfigError(name, value, valid)
     arr.setflags(write=False)
     return arr
+
+
+def integer(name: str, value: Any, low: int, high: int | None, valid: str) -> int:
+    """An integer (not a bool) in [low, high] (``high`` None: no upper bound), else
+    :class:`ControllerConfigError` naming it with ``valid``."""
+    if isinstance(value, (bool, np.bool_)):
+        raise ControllerConfigError(name, value, valid)
+    try:
+        k = operator.index(value)
+    except TypeError as exc:
+        raise ControllerConfigError(name, value, valid) from exc
+    if k < low or (high is not None and k > high):
+        raise ControllerConfigError(name, value, valid)
+    return k
 
 
 def real_number(

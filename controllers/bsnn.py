@@ -15,7 +15,6 @@ equations with dense basis vectors and :meth:`BSNN.learn`, the per-step fast pat
 from __future__ import annotations
 
 import math
-import operator
 from bisect import bisect_right
 from typing import Any
 
@@ -24,7 +23,15 @@ from numpy.typing import ArrayLike
 
 from delta_pin.errors import ControllerConfigError, InvalidInputError
 
-from .base import N_JOINTS, Array, Controller, gain_vector, raise_not_finite, real_number
+from .base import (
+    N_JOINTS,
+    Array,
+    Controller,
+    gain_vector,
+    integer,
+    raise_not_finite,
+    real_number,
+)
 from .bspline import bspline_basis, check_knots, check_order, clamped_knot_vector, pieces
 from .pd import KD_PAPER, KP_PAPER
 
@@ -91,16 +98,7 @@ class BSNN:
         self.gamma: float = real_number(
             "gamma", gamma, low=0.0, high=2.0, low_open=True, high_open=True
         )
-        valid = "a positive integer"
-        if isinstance(n_networks, (bool, np.bool_)):
-            raise ControllerConfigError("n_networks", n_networks, valid)
-        try:
-            n_net = operator.index(n_networks)
-        except TypeError as exc:
-            raise ControllerConfigError("n_networks", n_networks, valid) from exc
-        if n_net < 1:
-            raise ControllerConfigError("n_networks", n_networks, valid)
-        self.n_networks: int = n_net
+        self.n_networks: int = integer("n_networks", n_networks, 1, None, "a positive integer")
         self.n_basis: int = self.knots.size + self.order - 2
         # Tables of the fast path, as Python floats.
         start, inv_h, coef, active = pieces(self.knots, self.order)

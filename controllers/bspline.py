@@ -3,7 +3,6 @@ pieces for the controller's per-step path."""
 
 from __future__ import annotations
 
-import operator
 from typing import Any
 
 import numpy as np
@@ -11,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from delta_pin.errors import ControllerConfigError, InvalidInputError
 
-from .base import Array
+from .base import Array, integer
 
 __all__ = ["clamped_knot_vector", "bspline_basis", "check_knots", "check_order", "pieces"]
 
@@ -37,15 +36,7 @@ def check_knots(knots: Any) -> Array:
 
 def check_order(order: Any) -> int:
     """The order K (1 to 4) as an int, or ControllerConfigError naming it."""
-    valid = "an integer from 1 to 4 (paper, Eq. 15)"
-    if isinstance(order, (bool, np.bool_)):
-        raise ControllerConfigError("order", order, valid)
-    try:
-        k = operator.index(order)
-    except TypeError as exc:
-        raise ControllerConfigError("order", order, valid) from exc
-    if not 1 <= k <= 4:
-        raise ControllerConfigError("order", order, valid)
+    k = integer("order", order, 1, 4, "an integer from 1 to 4 (paper, Eq. 15)")
     return k
 
 

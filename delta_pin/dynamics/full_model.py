@@ -17,7 +17,6 @@ variation). M_r ddq + C_r dq + G_r equals the constrained inverse dynamics
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -35,19 +34,6 @@ from ..validation import non_negative, vector
 __all__ = ["FullModel"]
 
 _WORLD = pin.LOCAL_WORLD_ALIGNED
-
-
-def _three(name: str, value: ArrayLike, unit: str) -> Array:
-    """``value`` as three finite floats: a float64 array of shape (3,) as it is (the
-    controllers' per-step path), anything else through :func:`~delta_pin.validation.vector`."""
-    if (
-        type(value) is np.ndarray
-        and value.shape == (3,)
-        and value.dtype == np.float64
-        and math.isfinite(sum(value.tolist()))
-    ):
-        return value
-    return vector(name, value, 3, unit)
 
 
 class FullModel:
@@ -106,10 +92,8 @@ class FullModel:
 
     def _at(self, q: ArrayLike, payload: float) -> dict[str, Any]:
         """The kinematics and the tree's mass matrix at motor angles q (cached)."""
-        qa = _three("q", q, "rad")
-        mass = payload if type(payload) is float and 0.0 <= payload < math.inf else None
-        if mass is None:
-            mass = non_negative("payload", payload, "kg")
+        qa = vector("q", q, 3, "rad")
+        mass = non_negative("payload", payload, "kg")
         key = (qa.tobytes(), mass)
         if key == self._key:
             return self._state
@@ -187,7 +171,7 @@ class FullModel:
         S^T rnea(q, v, a) with v = S dq and a = S ddq + dS/dt dq, where dS/dt dq =
         [0; -J_p^-1 dJ/dt v] (equal to the three terms' sum to rounding)."""
         st = self._at(q, payload)
-        dqa, ddqa = _three("dq", dq, "rad/s"), _three("ddq", ddq, "rad/s^2")
+        dqa, ddqa = vector("dq", dq, 3, "rad/s"), vector("ddq", ddq, 3, "rad/s^2")
         m, d, qf, s = st["m"], st["d"], st["q"], st["S"]
         v = s @ dqa
         pin.forwardKinematics(m, d, qf, v, np.zeros(m.nv))
