@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
@@ -21,7 +21,6 @@ import numpy as np
 
 from ..errors import InvalidParameterError, JointLimitError, SimulationDivergedError
 from ..robot.parameters import DeltaParameters
-from ..sim.building import case_cycle
 from ..sim.config import RunConfig, plant_step
 from ..sim.plan import check_control_dt, plant_substeps, run_periods
 from ..sim.results import RunResult
@@ -30,6 +29,7 @@ from ..typing import Array
 from ..validation import file_stem, positive_int
 from . import loop
 from .control import KINDS, controller_arrays
+from .store import Bounded
 
 __all__ = [
     "BATCH",
@@ -101,14 +101,40 @@ class _Prepared:
     params: DeltaParameters
 
 
+#: Kept between calls in this process (immutable once built): the robot arrays by robot and
+#: mass model, the default cycle by robot, the sampled references and the controllers.
+_ROBOTS: Bounded[Array] = Bounded(32)
+_CYCLES: Bounded[CartesianTrajectory] = Bounded(8)
+_REFS: Bounded[SampledReference] = Bounded(16)
+_CONTROLLERS: Bounded[tuple[Any, Any]] = Bounded(256)
+
+
 class _Cache:
-    """What cases share: the models and robot arrays, the references."""
+    """What cases share: the models and robot arrays, the references (process-wide,
+    :mod:`.store`), the scaled cycles (this call's)."""
 
     def __init__(self) -> None:
-        self.robots: dict[tuple[Any, ...], Array] = {}
-        self.refs: dict[tuple[Any, ...], SampledReference] = {}
-        self.cycles: dict[DeltaParameters, CartesianTrajectory] = {}
-        self.controllers: dict[tuple[Any, ...], tuple[Any, Any]] = {}
+        self.paths: dict[tuple[Any, ...], tuple[CartesianTrajectory, Any]] = {}
+
+    def cycle(
+        self, config: RunConfig, cycle: Any, params: DeltaParameters
+    ) -> tuple[CartesianTrajectory, Any]:
+        """:func:`~delta_pin.sim.building.case_cycle` of the case, its scaled and scheduled
+        path built once per cycle, speed scale and schedule (the ``cycle`` objects of one
+        :func:`run_batch` call live through it, so their ids are keys)."""
+        from ..sim.building import case_path, case_scenario
+        from ..sim.schedules import PAYLOAD_SCHEDULES
+
+        scenario = case_scenario(config)
+        schedule = PAYLOAD_SCHEDULES.get(config.payload_schedule)
+        seed = config.payload_seed if schedule is None or schedule.seeded else None
+        source = config.cycle if cycle is None else id(cycle)
+        key = (source, params, config.speed_scale, config.payload_schedule, seed,
+               scenario.carries)  # fmt: skip
+        if key not in self.paths:
+            self.paths[key] = case_path(config, cycle, params, scenario.carries)
+        traj, on = self.paths[key]
+        return traj, (scenario if on is None else scenario.with_intervals(on))
 
     def robot(self, params: DeltaParameters, mass_model: str, payload: Any) -> Array:
         """The robot array with the payload's mass on the platform's stages (the array
@@ -118,11 +144,10 @@ class _Cache:
         from .closed_form import PLATFORM_AT
         from .robot import robot_array_of
 
-        key = (params, mass_model)
-        if key not in self.robots:
-            model = DeltaModel.load(params, mass_model)  # type: ignore[arg-type]
-            self.robots[key] = robot_array_of(model)
-        base = self.robots[key]
+        base = _ROBOTS.get(
+            (params, mass_model),
+            lambda: robot_array_of(DeltaModel.load(params, mass_model)),  # type: ignore[arg-type]
+        )
         if payload is None:
             return base
         out: Array = base.copy()  # numpy's copy() is Any at py3.10
@@ -132,22 +157,21 @@ class _Cache:
     def default_cycle(self, params: DeltaParameters) -> CartesianTrajectory:
         from ..trajectory.cycle import default_cycle
 
-        if params not in self.cycles:
-            self.cycles[params] = default_cycle(params)
-        return self.cycles[params]
+        return _CYCLES.get(params, lambda: default_cycle(params))
 
     def controller(self, config: RunConfig, dt: float) -> tuple[Any, Any]:
         """The controller object (its name and terms) and its arrays, built once per
         controller, options and period."""
         import controllers
 
-        key = (config.controller, repr(sorted(config.controller_options.items())), dt)
-        if key not in self.controllers:
+        def build() -> tuple[Any, Any]:
             ctrl = controllers.make_controller(
                 config.controller, None, dt=dt, **dict(config.controller_options)
             )
-            self.controllers[key] = (ctrl, controller_arrays(ctrl))
-        return self.controllers[key]
+            return ctrl, controller_arrays(ctrl)
+
+        key = (config.controller, _value_key(dict(config.controller_options)), dt)
+        return _CONTROLLERS.get(key, build)
 
     def reference(
         self, traj: CartesianTrajectory, dt: float, duration: float | None
@@ -155,9 +179,19 @@ class _Cache:
         from ..sweep.planning import canonical_json
 
         key = (canonical_json(traj.to_dict()), traj.params, dt, duration)
-        if key not in self.refs:
-            self.refs[key] = traj.precompute(dt, duration)
-        return self.refs[key]
+        return _REFS.get(key, lambda: traj.precompute(dt, duration))
+
+
+def _value_key(value: Any) -> Hashable:
+    """A key equal for equal option values, of any nesting of mappings, sequences, numpy
+    arrays and scalars (a numpy array by its type, shape and bytes: its repr elides)."""
+    if isinstance(value, np.ndarray):
+        return ("ndarray", value.dtype.str, value.shape, value.tobytes())
+    if isinstance(value, Mapping):
+        return ("map", tuple(sorted((repr(k), _value_key(v)) for k, v in value.items())))
+    if isinstance(value, (list, tuple)):
+        return (type(value).__name__, tuple(_value_key(v) for v in value))
+    return (type(value).__name__, repr(value))
 
 
 def _noise(config: RunConfig, n: int) -> tuple[Array, Array] | None:
@@ -181,7 +215,7 @@ def _prepare(
 ) -> _Prepared:
     if cycle is None and config.cycle == "default":
         cycle = cache.default_cycle(params)
-    traj, scenario = case_cycle(config, cycle, params)
+    traj, scenario = cache.cycle(config, cycle, params)
     dt_c = check_control_dt(traj, config.control_dt_s, config.duration_s)
     run_periods(traj, dt_c, config.duration_s)
     dt = plant_step(config.plant, config.plant_dt_s, dt_c)

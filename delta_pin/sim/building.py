@@ -17,9 +17,9 @@ from ..trajectory.io import load_cycle
 from .config import RunConfig, RunParts, model_parameters, plant_step, scaled_cycle
 from .plan import check_control_dt, run_periods
 from .scenarios import Scenario, get_scenario
-from .schedules import covers, schedule_intervals
+from .schedules import Intervals, covers, schedule_intervals
 
-__all__ = ["build_run", "case_cycle", "case_scenario", "plant_of"]
+__all__ = ["build_run", "case_cycle", "case_path", "case_scenario", "plant_of"]
 
 
 def case_cycle(config: RunConfig, cycle: Any, params: Any) -> tuple[CartesianTrajectory, Scenario]:
@@ -28,28 +28,38 @@ def case_cycle(config: RunConfig, cycle: Any, params: Any) -> tuple[CartesianTra
     their on-intervals on the scenario and flag the segments they cover whole (the metrics'
     ``payload`` of a rest)."""
     scenario = case_scenario(config)
+    traj, on = case_path(config, cycle, params, scenario.carries)
+    return traj, (scenario if on is None else scenario.with_intervals(on))
+
+
+def case_path(
+    config: RunConfig, cycle: Any, params: Any, carries: bool
+) -> tuple[CartesianTrajectory, Intervals | None]:
+    """:func:`case_cycle`'s cycle and the payload's on-intervals [s] of the case's schedule
+    (``None``: the scenario's own, for ``payload_schedule = "cycle"`` or a scenario that
+    ``carries`` nothing). It reads ``cycle``, ``params`` and the config's ``cycle``,
+    ``speed_scale``, ``payload_schedule`` and ``payload_seed`` only (what a cache of it is
+    keyed on)."""
     if cycle is None:
         cycle = (
             default_cycle(params) if config.cycle == "default" else load_cycle(config.cycle, params)
         )
     if isinstance(cycle, CartesianTrajectory):
-        if config.speed_scale == 1.0 and (
-            config.payload_schedule == "cycle" or not scenario.carries
-        ):
-            return cycle, scenario
+        if config.speed_scale == 1.0 and (config.payload_schedule == "cycle" or not carries):
+            return cycle, None
         cycle = cycle.to_dict()
     if not isinstance(cycle, Mapping):
         raise InvalidParameterError("cycle", cycle, "a CartesianTrajectory or its mapping")
     data = scaled_cycle(cycle, config.speed_scale, False)
-    if config.payload_schedule == "cycle" or not scenario.carries:
-        return cycle_from_dict(data, params, check=False), scenario  # s does not move the path
+    if config.payload_schedule == "cycle" or not carries:
+        return cycle_from_dict(data, params, check=False), None  # s does not move the path
     traj = cycle_from_dict(data, params, check=False)
     on = schedule_intervals(config.payload_schedule, traj, config.payload_seed)
     data["segments"] = [
         {**seg, "payload": covers(on, t.t_start, t.t_end)}
         for seg, t in zip(data["segments"], traj.timeline, strict=True)
     ]
-    return cycle_from_dict(data, params, check=False), scenario.with_intervals(on)
+    return cycle_from_dict(data, params, check=False), on
 
 
 def case_scenario(config: RunConfig) -> Scenario:
