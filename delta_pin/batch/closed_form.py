@@ -200,9 +200,10 @@ def _kinematics(
     tuple[float, float, float],
     tuple[float, float, float, float, float, float, float, float, float],
     tuple[float, float, float],
+    tuple[float, float, float, float, float, float],
 ]:
-    """(status, X [m], J row-major (dX/dt = J dq), dJ/dt dq [m/s^2]): the three spheres'
-    intersection below the base, the arithmetic of
+    """(status, X [m], J row-major (dX/dt = J dq), dJ/dt dq [m/s^2], (sin q_1..3,
+    cos q_1..3)): the three spheres' intersection below the base, the arithmetic of
     :func:`delta_pin.robot.kinematics_one.terms_one` (its thresholds too) but for squares,
     written x * x: CPython's x ** 2 calls pow(), numba's multiplies, and they differ in the
     last bit now and then."""
@@ -216,6 +217,7 @@ def _kinematics(
     q1, q2, q3 = q[0], q[1], q[2]
     s0, s1, s2 = math.sin(q1), math.sin(q2), math.sin(q3)
     c0, c1, c2 = math.cos(q1), math.cos(q2), math.cos(q3)
+    sc = (s0, s1, s2, c0, c1, c2)
     r0, r1, r2 = rb + big_l * c0, rb + big_l * c1, rb + big_l * c2
     ax0, ax1, ax2 = r0 * ux0, r1 * ux1, r2 * ux2
     ay0, ay1, ay2 = r0 * uy0, r1 * uy1, r2 * uy2
@@ -225,14 +227,14 @@ def _kinematics(
     d12x, d12y, d12z = cx1 - cx0, cy1 - cy0, az1 - az0
     d = math.sqrt(d12x * d12x + d12y * d12y + d12z * d12z)
     if not d >= 1e-12 * ll:
-        return NO_ASSEMBLY, bad3, bad9, bad3
+        return NO_ASSEMBLY, bad3, bad9, bad3, sc
     exx, exy, exz = d12x / d, d12y / d, d12z / d
     d13x, d13y, d13z = cx2 - cx0, cy2 - cy0, az2 - az0
     i = exx * d13x + exy * d13y + exz * d13z
     eyx, eyy, eyz = d13x - i * exx, d13y - i * exy, d13z - i * exz
     j = math.sqrt(eyx * eyx + eyy * eyy + eyz * eyz)
     if not j >= 1e-12 * ll:
-        return NO_ASSEMBLY, bad3, bad9, bad3
+        return NO_ASSEMBLY, bad3, bad9, bad3, sc
     eyx, eyy, eyz = eyx / j, eyy / j, eyz / j
     ezx = exy * eyz - exz * eyy
     ezy = exz * eyx - exx * eyz
@@ -241,7 +243,7 @@ def _kinematics(
     ys = (i * i + j * j - 2.0 * i * xs) / (2.0 * j)
     h2 = ll * ll - xs * xs - ys * ys
     if not h2 >= 0.0:
-        return NO_ASSEMBLY, bad3, bad9, bad3
+        return NO_ASSEMBLY, bad3, bad9, bad3, sc
     h = math.sqrt(h2) * (-1.0 if ezz >= 0.0 else 1.0)
     x0 = cx0 + xs * exx + ys * eyx + h * ezx
     x1 = cy0 + xs * exy + ys * eyy + h * ezy
@@ -257,15 +259,16 @@ def _kinematics(
     jq2 = n20 * da20 + n21 * da21 + n22 * da22
     smallest = min(abs(jq0), abs(jq1), abs(jq2))
     if not smallest >= SINGULAR_TOL * ll * big_l:
-        return SERIAL, (x0, x1, x2), bad9, bad3
+        return SERIAL, (x0, x1, x2), bad9, bad3, sc
     a11, a12, a13, a21, a22, a23, a31, a32, a33 = n00, n01, n02, n10, n11, n12, n20, n21, n22
     k11, k12, k13 = a22 * a33 - a23 * a32, a23 * a31 - a21 * a33, a21 * a32 - a22 * a31
     det = a11 * k11 + a12 * k12 + a13 * k13
     if not abs(det) >= SINGULAR_TOL * (ll * ll * ll):
-        return PARALLEL, (x0, x1, x2), bad9, bad3
-    i11, i12, i13 = k11 / det, (a13 * a32 - a12 * a33) / det, (a12 * a23 - a13 * a22) / det
-    i21, i22, i23 = k12 / det, (a11 * a33 - a13 * a31) / det, (a13 * a21 - a11 * a23) / det
-    i31, i32, i33 = k13 / det, (a12 * a31 - a11 * a32) / det, (a11 * a22 - a12 * a21) / det
+        return PARALLEL, (x0, x1, x2), bad9, bad3, sc
+    rd = 1.0 / det
+    i11, i12, i13 = k11 * rd, (a13 * a32 - a12 * a33) * rd, (a12 * a23 - a13 * a22) * rd
+    i21, i22, i23 = k12 * rd, (a11 * a33 - a13 * a31) * rd, (a13 * a21 - a11 * a23) * rd
+    i31, i32, i33 = k13 * rd, (a12 * a31 - a11 * a32) * rd, (a11 * a22 - a12 * a21) * rd
     j11, j12, j13 = i11 * jq0, i12 * jq1, i13 * jq2
     j21, j22, j23 = i21 * jq0, i22 * jq1, i23 * jq2
     j31, j32, j33 = i31 * jq0, i32 * jq1, i33 * jq2
@@ -293,7 +296,7 @@ def _kinematics(
         i21 * g0 + i22 * g1 + i23 * g2,
         i31 * g0 + i32 * g1 + i33 * g2,
     )
-    return OK, (x0, x1, x2), (j11, j12, j13, j21, j22, j23, j31, j32, j33), djdq
+    return OK, (x0, x1, x2), (j11, j12, j13, j21, j22, j23, j31, j32, j33), djdq, sc
 
 
 # ------------------------------------------------------------------------------ bodies
@@ -392,7 +395,8 @@ def _row(
 def _chain(
     robot: np.ndarray,
     k: int,
-    q: np.ndarray,
+    s: float,
+    c: float,
     dq: np.ndarray,
     x: tuple[float, float, float],
     jac: tuple[float, float, float, float, float, float, float, float, float],
@@ -401,14 +405,13 @@ def _chain(
     b_out: np.ndarray,
     g_out: np.ndarray,
 ) -> None:
-    """Add chain k's arm, cross link and rod pair."""
+    """Add chain k's arm, cross link and rod pair (s, c: sin q_k, cos q_k)."""
     base = CHAINS_AT + k * CHAIN_SIZE
     big_l, ll, rb, rp = robot[L_AT], robot[LL_AT], robot[RB_AT], robot[RP_AT]
     ux, uy = robot[base], robot[base + 1]
     u = (ux, uy, 0.0)
     v = (-uy, ux, 0.0)
-    qk, dqk = q[k], dq[k]
-    s, c = math.sin(qk), math.cos(qk)
+    dqk = dq[k]
     rad = rb + big_l * c
     elbow = (rad * ux, rad * uy, -big_l * s)  # A_k
     da = (-big_l * s * ux, -big_l * s * uy, -big_l * c)  # dA_k / dq_k
@@ -445,20 +448,21 @@ def _chain(
     # sin(theta_2) = d.v (elbow joint 2); a = d psi / d d
     du, dv, dz = _dot(d, u), _dot(d, v), d[2]
     c2sq = du * du + dz * dz
-    avec = (dz * ux / c2sq, dz * uy / c2sq, -du / c2sq)
+    rc = 1.0 / c2sq
+    avec = (dz * ux * rc, dz * uy * rc, -du * rc)
     psi_j = (_dot(avec, col0), _dot(avec, col1), _dot(avec, col2))
     psi_d = _dot(avec, dd)
     du_d, dv_d, dz_d = _dot(dd, u), _dot(dd, v), dd[2]
     du_dd, dz_dd = _dot(ddd, u), ddd[2]
-    psi_dd = ((dz * du_dd - du * dz_dd) - 2.0 * psi_d * (du * du_d + dz * dz_d)) / c2sq
+    psi_dd = ((dz * du_dd - du * dz_dd) - 2.0 * psi_d * (du * du_d + dz * dz_d)) * rc
     # the rod pair: omega = d x d' + (d.v) psi' d (its spin about d is the Hooke joint's)
     w0 = _axpy(dv * psi_j[0], d, _cross(d, col0))
     w1 = _axpy(dv * psi_j[1], d, _cross(d, col1))
     w2 = _axpy(dv * psi_j[2], d, _cross(d, col2))
     om = _axpy(dv * psi_d, d, _cross(d, dd))
     al = _axpy(dv * psi_d, dd, _axpy(dv_d * psi_d + dv * psi_dd, d, _cross(d, ddd)))
-    cosq2 = math.sqrt(c2sq)
-    sp, cp = -du / cosq2, -dz / cosq2
+    rcos = math.sqrt(rc)
+    sp, cp = -du * rcos, -dz * rcos
     ex = (cp * ux, cp * uy, -sp)
     ez = (-d[0], -d[1], -d[2])
     ey = _cross(ez, ex)
@@ -487,7 +491,7 @@ def platform_position(robot: np.ndarray, q: np.ndarray, x_out: np.ndarray) -> in
     if not (robot.shape[0] == ROBOT_SIZE and _vector(q) and _vector(x_out)):
         return SHAPE
     zero = np.zeros(3)
-    status, x, _, _ = _kinematics(robot, q, zero)
+    status, x, _, _, _ = _kinematics(robot, q, zero)
     if status == NO_ASSEMBLY:
         x = (math.nan, math.nan, math.nan)
     x_out[0], x_out[1], x_out[2] = x[0], x[1], x[2]
@@ -519,7 +523,7 @@ def dynamics(
         and _vector(x_out)
     ):
         return SHAPE
-    status, x, jac, djdq = _kinematics(robot, q, dq)
+    status, x, jac, djdq, sc = _kinematics(robot, q, dq)
     x_out[0], x_out[1], x_out[2] = x[0], x[1], x[2]
     if status != OK:
         for a in range(3):
@@ -535,7 +539,7 @@ def dynamics(
         for c in range(3):
             m_out[a, c] = 0.0
     for k in range(3):
-        _chain(robot, k, q, dq, x, jac, djdq, m_out, b_out, g_out)
+        _chain(robot, k, sc[k], sc[3 + k], dq, x, jac, djdq, m_out, b_out, g_out)
     # the platform: its stages translate with X (x), (X, Y) or X, on J and dJ/dt dq
     for r in range(3):
         mr = robot[PLATFORM_AT + r]
