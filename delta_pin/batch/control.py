@@ -1,6 +1,7 @@
 """The built-in controllers of :mod:`controllers` as compiled leaves for the batch engine:
 PD (Eq. 13 with sigma_hat = 0), PID and PD + BSNN (Eqs. 13-16), one robot per call, plain
-arrays in and out. Their parameters are read off the controller objects
+arrays in and out (the model-based ones, PD + gravity and computed torque, are in
+:mod:`.model_based`). The parameters of all five are read off the controller objects
 (:func:`controller_arrays`), never retyped. The functions below are written in the subset
 of Python that numba compiles (the batch loop compiles them with its own kernels); as plain
 Python they are the twins the compiled builds equal, and the objects' own ``step`` is the
@@ -9,7 +10,7 @@ reference both equal to the last bit (tests/batch/test_control.py).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,8 @@ __all__ = [
     "PD",
     "PID",
     "PD_BSNN",
+    "PD_GRAVITY",
+    "COMPUTED_TORQUE",
     "KINDS",
     "ControllerArrays",
     "controller_arrays",
@@ -32,8 +35,14 @@ __all__ = [
 
 #: The kinds of built-in controller a batch runs compiled (their ``name``, as in
 #: ``controllers.CONTROLLER_NAMES``), as the integer codes of the kernels.
-PD, PID, PD_BSNN = 0, 1, 2
-KINDS: dict[str, int] = {"pd": PD, "pid": PID, "pd-bsnn": PD_BSNN}
+PD, PID, PD_BSNN, PD_GRAVITY, COMPUTED_TORQUE = 0, 1, 2, 3, 4
+KINDS: dict[str, int] = {
+    "pd": PD,
+    "pid": PID,
+    "pd-bsnn": PD_BSNN,
+    "pd-gravity": PD_GRAVITY,
+    "computed-torque": COMPUTED_TORQUE,
+}
 
 
 @dataclass(frozen=True)
@@ -41,11 +50,14 @@ class ControllerArrays:
     """One controller as arrays (float64 unless said).
 
     Attributes:
-        kind: :data:`PD`, :data:`PID` or :data:`PD_BSNN`.
-        gains: shape (6, 3): Kp [N m/rad], Kd [N m s/rad], then per kind: PID: Ki dt
-            [N m/rad], the integral limit [N m] (inf: none), unused, unused; PD + BSNN: the
-            input scale [1/rad], k_e [N m/rad] (training on the error), gamma (row 4, all
-            three), 1.0 when training on the error else 0.0 (row 5).
+        kind: :data:`PD`, :data:`PID`, :data:`PD_BSNN`, :data:`PD_GRAVITY` or
+            :data:`COMPUTED_TORQUE`.
+        gains: shape (6, 3): Kp [N m/rad], Kd [N m s/rad] (computed torque: [1/s^2],
+            [1/s]), then per kind: PID: Ki dt [N m/rad], the integral limit [N m] (inf:
+            none), unused, unused; PD + BSNN: the input scale [1/rad], k_e [N m/rad]
+            (training on the error), gamma (row 4, all three), 1.0 when training on the
+            error else 0.0 (row 5); the model-based ones: the model's code
+            (:data:`~delta_pin.batch.model_based.MODEL_PAPER` or ``MODEL_FULL``, row 2).
         state: the state a run starts from (the controller's after ``reset()``: zeros),
             shape (3, n): PID: the integral [N m] (n = 1); PD + BSNN: the weights [N m]
             (n = n_basis); PD: n = 1, unused.
@@ -53,6 +65,9 @@ class ControllerArrays:
             inverse of its width (network units); empty for the others.
         coef: per piece and active function, the polynomial coefficients, highest degree
             first, shape (n_pieces, K, K); active: their basis indices (int64, (n_pieces, K)).
+        model: the model-based ones' model with the payload it assumes
+            (:func:`~delta_pin.batch.model_based.model_array`), shape (MODEL_SIZE,);
+            empty for the others.
     """
 
     kind: int
@@ -63,12 +78,14 @@ class ControllerArrays:
     inv_h: Array
     coef: Array
     active: Any
+    model: Array = field(default_factory=lambda: np.zeros(0))
 
 
 def controller_arrays(controller: Any) -> ControllerArrays:
-    """The arrays of a built-in controller object (``controllers.PD``, ``PID`` or
-    ``PDBSNN``), read off the object. Raises :class:`InvalidParameterError` for another
-    controller (the batch runs it on the single-case path)."""
+    """The arrays of a built-in controller object (``controllers.PD``, ``PID``, ``PDBSNN``,
+    ``PDGravity`` or ``ComputedTorque``, the last two on a ``PaperModel`` or a
+    ``FullModel``), read off the object. Raises :class:`InvalidParameterError` for another
+    controller or model (the batch runs it on the single-case path)."""
     from controllers.bspline import pieces
 
     name = getattr(controller, "name", None)
@@ -83,7 +100,13 @@ def controller_arrays(controller: Any) -> ControllerArrays:
     knots = start = inv_h = empty
     coef = np.zeros((0, 0, 0))
     active: Any = no_int
-    if name == "pid":
+    model = empty
+    if name in ("pd-gravity", "computed-torque"):
+        from .model_based import model_array
+
+        code, model = model_array(controller)
+        gains[2] = float(code)
+    elif name == "pid":
         gains[2] = controller.ki * controller.dt  # as the controller's own _ki_dt
         limit = controller.integral_limit
         gains[3] = np.inf if limit is None else limit
@@ -100,7 +123,7 @@ def controller_arrays(controller: Any) -> ControllerArrays:
         coef = np.ascontiguousarray(np.asarray(cf, dtype=np.float64)[:, ::-1, :].transpose(0, 2, 1))
         active = np.asarray(act, dtype=np.int64)
     state = np.array(state, dtype=np.float64)
-    return ControllerArrays(KINDS[name], gains, state, knots, start, inv_h, coef, active)
+    return ControllerArrays(KINDS[name], gains, state, knots, start, inv_h, coef, active, model)
 
 
 def pd_torque(e: Array, de: Array, gains: Array, out: Array, terms: Array) -> None:

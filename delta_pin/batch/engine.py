@@ -30,6 +30,7 @@ from ..typing import Array
 from ..validation import file_stem, positive_int
 from . import loop
 from .control import KINDS, controller_arrays
+from .model_based import MODEL_SIZE
 
 __all__ = [
     "BATCH",
@@ -63,9 +64,10 @@ class Outcome:
 
 def unbatchable(config: RunConfig) -> str | None:
     """Why the compiled loop cannot run ``config`` (``None``: it can). It runs the full
-    plant with RK4 and the simplified plant with every scheme, the built-in PD, PID and
-    PD + BSNN, payloads and their schedules, the torque limit, motor friction and the
-    encoder."""
+    plant with RK4 and the simplified plant with every scheme, every built-in controller
+    (PD, PID, PD + BSNN, and PD + gravity and computed torque on the paper's or the full
+    model, with its model errors and assumed payload), payloads and their schedules, the
+    torque limit, motor friction and the encoder."""
     if config.plant not in ("full", "simplified"):
         return f"the {config.plant} plant runs on the single-case path"
     if config.controller not in KINDS:
@@ -106,6 +108,7 @@ class _Cache:
 
     def __init__(self) -> None:
         self.robots: dict[tuple[Any, ...], Array] = {}
+        self.models: dict[tuple[Any, ...], Any] = {}
         self.refs: dict[tuple[Any, ...], SampledReference] = {}
         self.cycles: dict[DeltaParameters, CartesianTrajectory] = {}
         self.controllers: dict[tuple[Any, ...], tuple[Any, Any]] = {}
@@ -114,20 +117,27 @@ class _Cache:
         """The robot array with the payload's mass on the platform's stages (the array
         without it, its three stage masses plus the mass: :func:`.robot.robot_array_of`'s
         sums, to the bit)."""
-        from ..robot.model import DeltaModel
         from .closed_form import PLATFORM_AT
         from .robot import robot_array_of
 
         key = (params, mass_model)
         if key not in self.robots:
-            model = DeltaModel.load(params, mass_model)  # type: ignore[arg-type]
-            self.robots[key] = robot_array_of(model)
+            self.robots[key] = robot_array_of(self.delta(params, mass_model))
         base = self.robots[key]
         if payload is None:
             return base
         out: Array = base.copy()  # numpy's copy() is Any at py3.10
         out[PLATFORM_AT : PLATFORM_AT + 3] += float(payload.mass)
         return out
+
+    def delta(self, params: DeltaParameters, mass_model: str) -> Any:
+        """The :class:`~delta_pin.robot.DeltaModel` of a robot and mass model, loaded once."""
+        from ..robot.model import DeltaModel
+
+        key = (params, mass_model)
+        if key not in self.models:
+            self.models[key] = DeltaModel.load(params, mass_model)  # type: ignore[arg-type]
+        return self.models[key]
 
     def default_cycle(self, params: DeltaParameters) -> CartesianTrajectory:
         from ..trajectory.cycle import default_cycle
@@ -136,15 +146,36 @@ class _Cache:
             self.cycles[params] = default_cycle(params)
         return self.cycles[params]
 
-    def controller(self, config: RunConfig, dt: float) -> tuple[Any, Any]:
+    def controller(self, config: RunConfig, dt: float, params: DeltaParameters) -> tuple[Any, Any]:
         """The controller object (its name and terms) and its arrays, built once per
-        controller, options and period."""
+        controller, options and period; a model-based one with the model the single path
+        gives it (:func:`~delta_pin.sim.building.build_run`: ``controller_model`` of the
+        robot with ``model_error`` applied, the full one with ``mass_model``'s rods)."""
         import controllers
 
-        key = (config.controller, repr(sorted(config.controller_options.items())), dt)
+        from ..dynamics.full_model import FullModel
+        from ..dynamics.paper_model import PaperModel
+        from ..sim.config import model_parameters
+
+        key: tuple[Any, ...] = (
+            config.controller, repr(sorted(config.controller_options.items())), dt
+        )  # fmt: skip
+        robot = None
+        if config.controller in controllers.MODEL_BASED:
+            robot = model_parameters(config.model_error, params)
+            key += (config.controller_model, robot)
+            if config.controller_model == "full":
+                key += (config.mass_model,)
         if key not in self.controllers:
+            model: Any = None
+            if robot is not None:
+                model = (
+                    FullModel(self.delta(robot, config.mass_model))
+                    if config.controller_model == "full"
+                    else PaperModel(robot)
+                )
             ctrl = controllers.make_controller(
-                config.controller, None, dt=dt, **dict(config.controller_options)
+                config.controller, model, dt=dt, **dict(config.controller_options)
             )
             self.controllers[key] = (ctrl, controller_arrays(ctrl))
         return self.controllers[key]
@@ -188,7 +219,7 @@ def _prepare(
     substeps = plant_substeps(dt, dt_c)
     ref = cache.reference(traj, dt_c, config.duration_s)
     on = scenario.schedule(ref.t, ref.payload, traj.payload_intervals)
-    ctrl, arrays = cache.controller(config, dt_c)
+    ctrl, arrays = cache.controller(config, dt_c, params)
     if config.plant == "full":
         robots = np.stack(
             [
@@ -321,8 +352,9 @@ def _run_chunk(cases: list[_Prepared]) -> list[Outcome]:
     n_max = max(len(r) for r in ref_list)
     ref_q = np.zeros((len(ref_list), n_max, 3))
     ref_dq = np.zeros((len(ref_list), n_max, 3))
+    ref_ddq = np.zeros((len(ref_list), n_max, 3))
     for j, r in enumerate(ref_list):
-        ref_q[j, : len(r)], ref_dq[j, : len(r)] = r.q, r.dq
+        ref_q[j, : len(r)], ref_dq[j, : len(r)], ref_ddq[j, : len(r)] = r.q, r.dq, r.ddq
     noisy = any(p.noise is not None for p in cases)
     shape = (n_rob, n_max, 3) if noisy else (1, 1, 3)
     noise_q, noise_dq = np.zeros(shape), np.zeros(shape)
@@ -367,10 +399,13 @@ def _run_chunk(cases: list[_Prepared]) -> list[Outcome]:
     status = np.zeros(n_rob, dtype=np.int64)
     n_done = np.zeros(n_rob, dtype=np.int64)
     q_end, t_end = np.zeros((n_rob, 6)), np.zeros(n_rob)
+    model = np.zeros((n_rob, MODEL_SIZE))
+    for i, p in enumerate(cases):
+        model[i, : p.arrays.model.shape[0]] = p.arrays.model
     t0 = time.perf_counter()
     kernels.run_loop(
         *c.values(), rec["q"], rec["qt"], rec["dq"], rec["tau"], rec["x"], terms, status,
-        n_done, q_end, t_end,
+        n_done, q_end, t_end, ref_ddq, model,
     )  # fmt: skip
     wall = (time.perf_counter() - t0) / n_rob
     return [

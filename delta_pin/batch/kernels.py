@@ -25,6 +25,10 @@ Signatures (float64 arrays, C-contiguous; ``robot`` from
     forward_dynamics(robot, q, dq, tau, ddq_out, x_out)
     dynamics_batch(robots, q, dq, m_out, b_out, g_out, x_out, status_out)       (None)
     forward_dynamics_batch(robots, q, dq, tau, ddq_out, x_out, status_out)      (None)
+
+and the controllers' (:mod:`.model_based`, :func:`~.simplified.model_terms`,
+:func:`~.simplified.model_gravity`): ``model_torque``, ``paper_model_terms``,
+``paper_model_gravity``.
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ from numba.core import event
 
 from ..progress import say
 from . import closed_form as cf
-from . import control, loop, simplified
+from . import control, loop, model_based, simplified
 
 __all__ = [
     "COMPILE_MESSAGE",
@@ -50,6 +54,9 @@ __all__ = [
     "forward_dynamics",
     "dynamics_batch",
     "forward_dynamics_batch",
+    "model_torque",
+    "paper_model_terms",
+    "paper_model_gravity",
     "advance",
     "run_loop",
 ]
@@ -59,7 +66,7 @@ COMPILE_MESSAGE = "delta-pin: compiling the batch kernels (first use, cached on 
 
 _PARALLEL = frozenset({"dynamics_batch", "forward_dynamics_batch", "run_loop", "advance"})
 # one namespace for every compiled function: each module's names, then the compiled builds
-_namespace: dict[str, Any] = {**vars(control), **vars(loop), **vars(cf)}
+_namespace: dict[str, Any] = {**vars(control), **vars(model_based), **vars(loop), **vars(cf)}
 _namespace["prange"] = numba.prange
 _ours: set[int] = set()
 _announced = False
@@ -116,6 +123,13 @@ for _name in simplified.HELPERS:
     _compiled(_name, simplified, _simplified)
 _namespace["simplified_step"] = _simplified["plant_step"]
 _namespace["sp"] = simplified
+for _name in ("model_terms", "model_gravity"):  # the paper's model for the controllers
+    _namespace[_name] = _simplified[_name]
+for _name in model_based.HELPERS[:-1]:
+    _compiled(_name, model_based)
+model_torque = _compiled("model_torque", model_based)
+paper_model_terms = _simplified["model_terms"]
+paper_model_gravity = _simplified["model_gravity"]
 for _name in loop.HELPERS[:-2]:
     _compiled(_name, loop)
 advance = _compiled("advance", loop)

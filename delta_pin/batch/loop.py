@@ -22,7 +22,8 @@ import numpy as np
 
 from . import simplified as sp
 from .closed_form import OK, forward_dynamics_into, platform_position
-from .control import PD, PID, pd_torque, pdbsnn_torque, pid_torque  # noqa: F401
+from .control import COMPUTED_TORQUE, PD, PD_BSNN, PID, pd_torque, pdbsnn_torque, pid_torque
+from .model_based import model_torque
 from .simplified import plant_step as simplified_step
 
 __all__ = [
@@ -327,6 +328,8 @@ def run_loop(
     n_done: np.ndarray,
     q_end: np.ndarray,
     t_end: np.ndarray,
+    ref_ddq: np.ndarray,
+    model: np.ndarray,
 ) -> None:
     """N closed-loop runs on the full plant (``plant_kind`` :data:`FULL`) or the simplified
     plant (:data:`SIMPLIFIED`), one robot per parallel iteration.
@@ -342,12 +345,15 @@ def run_loop(
     1.0 when checked) [rad]; max_error[i] the divergence threshold [rad] (inf: none);
     resolution[i] the encoder step [rad] (0: exact), with ``noisy`` noise_q[i, k] and
     noise_dq[i, k] its noise [rad], [rad/s] (N, periods, 3); kind[i], gains[i], state[i] the
-    controller (:mod:`.control`), the BSNN tables shared. Outputs per period k < n_done[i]:
+    controller (:mod:`.control`), the BSNN tables shared; for the model-based ones
+    (:mod:`.model_based`) model[i] their model's array and ref_ddq[ref_of[i]] the
+    reference's accelerations [rad/s^2]. Outputs per period k < n_done[i]:
     the measured angles rec_q and velocities rec_dq, the true angles rec_qt, the torque
     rec_tau, the platform centre rec_x and the controller's two terms rec_terms[i, k, 0/1]
-    (feedback, then compensation or integral); status[i] a code of this module; q_end[i]
-    the true angles and velocities (6,) [rad, rad/s] where the run stopped, t_end[i] the
-    plant's time there [s] (the plant steps' dt summed, as the plants count it).
+    (feedback, then compensation, integral or the model's term); status[i] a code of this
+    module; q_end[i] the true angles and velocities (6,) [rad, rad/s] where the run
+    stopped, t_end[i] the plant's time there [s] (the plant steps' dt summed, as the plants
+    count it).
     """
     n_rob = q0.shape[0]
     for i in prange(n_rob):
@@ -393,9 +399,13 @@ def run_loop(
                 pd_torque(e, de, gains[i], tau, terms)
             elif kind[i] == PID:
                 ok = pid_torque(e, de, gains[i], state[i], tau, terms)
-            else:
+            elif kind[i] == PD_BSNN:
                 ok = pdbsnn_torque(e, de, gains[i], state[i], knots, start, inv_h, coef,
                                    active, tau, terms)  # fmt: skip
+            elif model_torque(kind[i] == COMPUTED_TORQUE, gains[i], model[i], qm, dqm, e, de,
+                              ref_ddq[r, k], tau, terms) != OK:  # fmt: skip
+                code = KINEMATICS  # the controller's model left its kinematics
+                break
             if not ok:
                 code = CONTROLLER
                 break

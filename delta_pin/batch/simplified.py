@@ -74,6 +74,8 @@ __all__ = [
     "midpoint",
     "rk4",
     "plant_step",
+    "model_terms",
+    "model_gravity",
     "HELPERS",
 ]
 
@@ -453,6 +455,58 @@ def plant_step(pa: Array, q: Array, dq: Array, tau: Array, out: Array) -> int:
     return OK
 
 
+# ------------------------------------------------------------------ the model's terms
+def model_terms(pa: Array, m_t: float, q: Float3, dq: Float3) -> tuple[int, Float9, Float3]:
+    """(status, M(q) row-major [kg m^2], C(q, dq) dq + G(q) [N m]) of the paper's model
+    (Eq. 12) with the platform mass m_t [kg] (payload in): what
+    :meth:`~delta_pin.dynamics.PaperModel.inverse_dynamics` and ``mass_matrix`` compute on
+    one state (its ``_mass_one`` and ``_load_one``, the same operations in the same order).
+    M = I_aa 1 + m_t J^T J, C dq + G = m_t J^T (dJ/dt dq + g z) - m_ra g cos q. On a status
+    of :func:`terms` other than OK (the model's AssemblyError, SingularityError or
+    InvalidInputError) the outputs are NaN."""
+    nan = math.nan
+    status, _, jac, djdq = terms(pa, q, dq)
+    if status != OK:
+        return status, (nan, nan, nan, nan, nan, nan, nan, nan, nan), (nan, nan, nan)
+    a0, b0, c0, a1, b1, c1, a2, b2, c2 = jac
+    iaa = float(pa[IAA_AT])
+    mab = m_t * (a0 * b0 + a1 * b1 + a2 * b2)
+    mac = m_t * (a0 * c0 + a1 * c1 + a2 * c2)
+    mbc = m_t * (b0 * c0 + b1 * c1 + b2 * c2)
+    mm = (
+        iaa + m_t * (a0 * a0 + a1 * a1 + a2 * a2), mab, mac,
+        mab, iaa + m_t * (b0 * b0 + b1 * b1 + b2 * b2), mbc,
+        mac, mbc, iaa + m_t * (c0 * c0 + c1 * c1 + c2 * c2),
+    )  # fmt: skip
+    return OK, mm, _load(pa, m_t, q, jac, djdq)
+
+
+def _load(pa: Array, m_t: float, q: Float3, jac: Float9, djdq: Float3) -> Float3:
+    """m_t J^T (dJ/dt dq + g z) - m_ra g cos q [N m] (PaperModel._load_one)."""
+    a0, b0, c0, a1, b1, c1, a2, b2, c2 = jac
+    d0, d1, d2 = djdq
+    g = float(pa[G_AT])
+    d2g = d2 + g
+    mra_g = float(pa[MRA_AT]) * g
+    return (
+        m_t * (a0 * d0 + a1 * d1 + a2 * d2g) - mra_g * math.cos(q[0]),
+        m_t * (b0 * d0 + b1 * d1 + b2 * d2g) - mra_g * math.cos(q[1]),
+        m_t * (c0 * d0 + c1 * d1 + c2 * d2g) - mra_g * math.cos(q[2]),
+    )
+
+
+def model_gravity(pa: Array, m_t: float, q: Float3) -> tuple[int, Float3]:
+    """(status, G(q) [N m]) of the paper's model (Eqs. 3, 7-9) with the platform mass m_t
+    [kg]: :meth:`~delta_pin.dynamics.PaperModel.gravity` on one state (the Jacobian at
+    dq = 0, the load with dJ/dt dq = 0); NaN on a status other than OK."""
+    nan = math.nan
+    zero = (0.0, 0.0, 0.0)
+    status, _, jac, _ = terms(pa, q, zero)
+    if status != OK:
+        return status, (nan, nan, nan)
+    return OK, _load(pa, m_t, q, jac, zero)
+
+
 #: The functions the batch loop compiles (in this order: each may call the ones before).
 HELPERS: tuple[str, ...] = (
     "_square",
@@ -465,4 +519,7 @@ HELPERS: tuple[str, ...] = (
     "midpoint",
     "rk4",
     "plant_step",
+    "_load",
+    "model_terms",
+    "model_gravity",
 )

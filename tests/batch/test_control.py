@@ -117,8 +117,11 @@ def test_a_non_finite_feedback_leaves_the_weights_untouched() -> None:
 
 
 def test_other_controllers_are_refused_by_name() -> None:
-    with pytest.raises(InvalidParameterError, match="built-in controller"):
-        control.controller_arrays(controllers.make_controller("pd-gravity", PaperModel()))
+    class Model(PaperModel):
+        pass
+
+    with pytest.raises(InvalidParameterError, match="PaperModel or a FullModel"):
+        control.controller_arrays(controllers.make_controller("pd-gravity", Model()))
 
     class Mine:
         name = "pd"

@@ -122,10 +122,10 @@ def test_a_diverging_case_stops_where_the_single_path_does_and_the_others_go_on(
 
 def test_what_cannot_be_batched_runs_on_the_single_path() -> None:
     configs = [
-        RunConfig(controller="computed-torque", duration_s=0.3),
-        RunConfig(plant="full", controller="pd-gravity", duration_s=0.3),
+        RunConfig(plant="full", controller="pd-gravity", friction_passive_viscous_Nms_rad=1e-3,
+                  duration_s=0.3),
         RunConfig(plant="full", controller="pd", integrator="midpoint", duration_s=0.3),
-    ]
+    ]  # fmt: skip
     for config in configs:
         assert unbatchable(config) is not None
     outcomes = run_batch(configs)

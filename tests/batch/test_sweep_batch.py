@@ -37,8 +37,7 @@ def test_batch_and_single_rows_agree_and_say_their_engine(tmp_path: Path) -> Non
     for cid, b in batch.items():
         s = single[cid]
         assert b["status"] == s["status"] == "ok"
-        built_in = b["controller"] in ("pd", "pd-bsnn", "pid")
-        assert b["engine"] == ("batch" if built_in else "single")
+        assert b["engine"] == "batch"  # computed torque too
         assert s["engine"] == "single"
         for col in METRICS:
             assert b[col] == pytest.approx(s[col], rel=1e-6), (cid, col)
