@@ -45,9 +45,11 @@ FULL_TOL = 1e-13
 #: products summed left to right (measured 3.6e-16 relative; a few ulp of the torque).
 PRODUCT_TOL = 4e-15
 #: The full plant's metrics, each relative: the single path's tree with its drift
-#: correction moves the angles by 4e-11 to 1.4e-10 rad, which a tracking error of a few
-#: mrad turns into up to 6e-8 (PD, batched before these, in the same cases: 1.9e-8).
-FULL_METRICS = 1e-6
+#: correction moves the angles by 4e-11 to 2.8e-10 rad, which a tracking error of a few
+#: mrad turns into up to 6e-8 (PD, batched before these, in the same cases: 1.9e-8);
+#: and absolute [deg, cm]: computed torque holds the rests to 1e-13 deg, where only the
+#: angles' own tolerance (1e-9 rad = 5.7e-8 deg) bounds the difference.
+FULL_METRICS, FULL_FLOOR = 1e-6, 1e-7
 
 
 def kernel(name: str, jit: bool) -> Any:
@@ -213,12 +215,13 @@ def metric_values(m: Any) -> np.ndarray:
     return np.array(values)
 
 
-def same_metrics(got: Any, ref: Any, rel: float) -> None:
-    """Each metric to ``rel`` relative (a rest a stopped run does not reach is NaN in both)."""
+def same_metrics(got: Any, ref: Any, rel: float, floor: float = 1e-12) -> None:
+    """Each metric to ``rel`` relative or ``floor`` absolute [deg, cm, N m] (a rest a
+    stopped run does not reach is NaN in both)."""
     a, b = metric_values(got.metrics), metric_values(ref.metrics)
     assert (np.isnan(a) == np.isnan(b)).all()
     a, b = a[~np.isnan(b)], b[~np.isnan(b)]
-    assert (np.abs(a - b) <= rel * np.abs(b) + 1e-12).all(), np.abs(a - b) / np.abs(b)
+    assert (np.abs(a - b) <= rel * np.abs(b) + floor).all(), np.abs(a - b) / np.abs(b)
 
 
 CASES = [
@@ -264,12 +267,14 @@ def test_the_full_plant_under_them_is_the_single_path_s() -> None:
         ref, err = single(config)
         assert err is None
         compare(config, outcome.result, ref)
-        same_metrics(outcome.result, ref, FULL_METRICS)
+        same_metrics(outcome.result, ref, FULL_METRICS, FULL_FLOOR)
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", [1, 2])
 def test_over_the_whole_default_cycle_on_both_plants(scenario: int) -> None:
+    """Both controllers on both models, 9.8 s: the full plant's angles to 1e-9 rad (measured
+    8e-11 to 2.8e-10), the simplified plant's to 1e-12 (measured 0 to 2.2e-16)."""
     configs = [
         RunConfig(plant=p, controller=c, controller_model=m, scenario=scenario)
         for p in ("full", "simplified")
@@ -285,7 +290,9 @@ def test_over_the_whole_default_cycle_on_both_plants(scenario: int) -> None:
         assert np.abs(outcome.result.q_true - ref.q_true).max() < tol, config
         if config.plant == "full":
             compare(config, outcome.result, ref)
-        same_metrics(outcome.result, ref, FULL_METRICS if config.plant == "full" else 1e-9)
+            same_metrics(outcome.result, ref, FULL_METRICS, FULL_FLOOR)
+        else:
+            same_metrics(outcome.result, ref, 1e-9)
 
 
 @pytest.mark.parametrize("kind", ["paper", "full"])
