@@ -312,3 +312,30 @@ def test_a_model_that_loses_its_kinematics_stops_the_run_there(kind: str) -> Non
     assert isinstance(outcome.error, SimulationDivergedError)
     assert outcome.error.time == 0.0 and outcome.error.reason == loop.REASONS[loop.KINEMATICS]
     assert outcome.result is not None and len(outcome.result) == 0
+
+
+def test_the_compiled_loop_is_its_plain_python_twin(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The whole loop with the model-based controllers, numba against CPython running
+    loop.run_loop as written: the same bits on both plants and both models."""
+    from delta_pin.batch import kernels
+
+    configs = [
+        RunConfig(plant="full", controller="computed-torque", scenario=2, duration_s=0.04),
+        RunConfig(plant="full", controller="pd-gravity", controller_model="full",
+                  controller_options={"payload": 0.3}, duration_s=0.04),
+        RunConfig(plant="simplified", controller="computed-torque", controller_model="full",
+                  model_error={"m_fa": -0.1}, duration_s=0.04),
+        RunConfig(plant="simplified", controller="pd-gravity", scenario=2, duration_s=0.04),
+    ]  # fmt: skip
+    cache = _Cache()
+    cases = [_prepare(i, c, None, DeltaParameters.paper(), cache) for i, c in enumerate(configs)]
+    for p in cases:
+        (compiled,) = _run_chunk([p])
+        with monkeypatch.context() as m:
+            m.setattr(kernels, "run_loop", loop.run_loop)
+            (twin,) = _run_chunk([p])
+        a, b = compiled.result, twin.result
+        assert a is not None and b is not None and len(a) == len(b) == 41
+        for name in ("q_true", "dq", "tau", "x"):
+            assert getattr(a, name).tobytes() == getattr(b, name).tobytes(), (p.config, name)
+        assert all(a.terms[k].tobytes() == v.tobytes() for k, v in b.terms.items())
