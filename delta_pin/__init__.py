@@ -59,11 +59,22 @@ from .trajectory import (
 
 
 def __getattr__(name: str) -> object:
-    """The viewer is imported on first use: meshcat is heavy and only the viewer needs it."""
+    """The viewer and the pink closure tasks are imported on first use: meshcat is heavy and
+    pink optional."""
     if name in ("DeltaViewer", "export_html"):
         from . import view as viewer
 
         return getattr(viewer, name)
+    if name in ("BallClosureTask", "closure_tasks"):
+        try:
+            from .robot import pink_closures
+        except ImportError as exc:
+            if not (exc.name or "").startswith("pink"):
+                raise
+            raise OptionalDependencyError(
+                "pin-pink", "the pink closure tasks", "pip install pin-pink daqp"
+            ) from exc
+        return getattr(pink_closures, name)
     raise AttributeError(f"module 'delta_pin' has no attribute {name!r}")
 
 
@@ -110,6 +121,8 @@ __all__ = [
     "study",
     "DeltaViewer",
     "export_html",
+    "BallClosureTask",
+    "closure_tasks",
     "AssemblyError",
     "ClosureViolationError",
     "ControllerConfigError",

@@ -56,10 +56,10 @@ def test_meshcat_visualizer_shows_the_robot_above_the_grid() -> None:
 def test_pink_closed_loop_inverse_kinematics() -> None:
     pytest.importorskip("pink")
     pytest.importorskip("daqp")
-    out = _run("pink_ik")
-    np.testing.assert_allclose(out["motors"], out["closed_form_motors"], rtol=0, atol=1e-6)
-    np.testing.assert_allclose(out["platform"], [0.08, -0.05, -0.72], rtol=0, atol=1e-9)
-    assert out["closure_residual"] < 1e-9
+    out = _run("pink_ik")  # closures as solve_ik(constraints=); more solvers: test_pink.py
+    np.testing.assert_allclose(out["motors"], out["closed_form_motors"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(out["platform"], [0.08, -0.05, -0.72], rtol=0, atol=1e-12)
+    assert out["closure_residual"] < 1e-12
 
 
 def test_mujoco_holds_the_robot_with_our_statics_torques() -> None:
