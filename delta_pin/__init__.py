@@ -42,6 +42,7 @@ from .robot import kinematics
 from .robot.files import model_dir, model_files
 from .robot.loader import load
 from .robot.model import DeltaModel
+from .robot.mujoco_model import mujoco_model
 from .robot.parameters import GRAVITY, DeltaParameters
 from .sim import SCENARIOS, RunResult, Scenario, make_plant, metrics, run_closed_loop, simulate
 from .sim.metrics import Metrics, compute_metrics
@@ -89,6 +90,7 @@ __all__ = [
     "load",
     "model_dir",
     "model_files",
+    "mujoco_model",
     "PaperModel",
     "FullPlant",
     "SimplifiedPlant",

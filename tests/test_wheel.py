@@ -111,3 +111,11 @@ def test_wheel_ships_the_model_files(wheel: Path, tmp_path: Path) -> None:
     )
     assert out.returncode == 0, out.stderr[-2000:]
     assert float(out.stdout.strip()) < 1e-12
+
+
+def test_wheel_ships_the_mujoco_model_folder(wheel: Path) -> None:
+    """The MuJoCo folder as MuJoCo Menagerie lays it out: robot, scene, README, changelog."""
+    with zipfile.ZipFile(wheel) as zf:
+        names = set(zf.namelist())
+    for name in ("delta.xml", "scene.xml", "README.md", "CHANGELOG.md"):
+        assert f"delta_pin/urdf/{name}" in names, name

@@ -32,7 +32,8 @@ def add_urdf(sub: argparse._SubParsersAction[Parser]) -> Runner:
         help="write the robot description (URDF, closures YAML, SRDF, MJCF) for given parameters",
         description=(
             "Generate delta.urdf (the cut tree), delta.yaml (its loop closures, Extended-URDF "
-            "convention), delta.srdf (named configurations) and delta.xml (MJCF) from "
+            "convention), delta.srdf (named configurations), delta.xml (MJCF, with keyframes) and "
+            "scene.xml (it on a floor, MuJoCo Menagerie's layout) from "
             "DeltaParameters. Without options: the paper's robot (Tables I-II)."
         ),
     )
@@ -40,7 +41,7 @@ def add_urdf(sub: argparse._SubParsersAction[Parser]) -> Runner:
         "--out", type=path_option, default=Path("urdf"), help="output folder (default: urdf)"
     )
     add_param_option(p)
-    p.add_argument("--no-mjcf", action="store_true", help="skip the MJCF file")
+    p.add_argument("--no-mjcf", action="store_true", help="skip the MJCF files")
     return _run_urdf
 
 
@@ -52,8 +53,10 @@ def _run_urdf(args: argparse.Namespace) -> int:
     paths = write_description(args.out, params)
     if not args.no_mjcf:
         from ..robot.mjcf import write_mjcf
+        from ..robot.mjcf_scene import SCENE_FILE, write_scene
 
         paths["delta.xml"] = write_mjcf(args.out / "delta.xml", params)
+        paths[SCENE_FILE] = write_scene(args.out / SCENE_FILE, params)
     for path in paths.values():
         print(path)
     return 0

@@ -3,7 +3,9 @@
 The mechanism of ``delta.urdf`` + ``delta.yaml``: the same 21 joints (names, axes, assembled
 zero configuration), masses and inertias, the rotor inertia I_act as the motors' ``armature``,
 the six platform ball joints as ``<equality><connect>``, a ``<motor>`` per motor (``ctrl`` is
-the torque [N m]), no contacts. The layout that MuJoCo and Pinocchio's MJCF parser both read
+the torque [N m], limited to the URDF's effort limit), a keyframe per named configuration
+(:mod:`delta_pin.robot.mjcf_scene`, which also writes the scene), no contacts. The layout
+that MuJoCo and Pinocchio's MJCF parser both read
 (one root body, no massless body, the platform's three slides and three hinges in one body)
 and the stiff solver settings (:data:`DEFAULT_TIMESTEP`, :data:`DEFAULT_SOLREF`,
 :data:`DEFAULT_SOLIMP`) are argued in the README ("The Delta in other tools").
@@ -35,9 +37,11 @@ from .bodies import (
 )
 from .files import model_files
 from .generated import header, number
+from .mjcf_scene import add_keyframes
 from .naming import AZIMUTHS, CHAINS, NAMES, PLATFORM_JOINTS, SIDES
 from .parameters import DeltaParameters, as_params
 from .reading import check_xml, file_path
+from .urdf import MOTOR_EFFORT
 
 if TYPE_CHECKING:
     import pinocchio as pin
@@ -283,7 +287,16 @@ def build_mjcf(params: DeltaParameters | None = None, name: str = "delta") -> ET
 
     actuator = sub(root, "actuator")
     for motor_joint in n.motors:
-        sub(actuator, "motor", name=motor_joint, joint=motor_joint, gear="1")
+        sub(
+            actuator,
+            "motor",
+            name=motor_joint,
+            joint=motor_joint,
+            gear="1",
+            ctrlrange=_vec((-MOTOR_EFFORT, MOTOR_EFFORT)),
+            forcerange=_vec((-MOTOR_EFFORT, MOTOR_EFFORT)),
+        )
+    add_keyframes(root, p)
     return root
 
 

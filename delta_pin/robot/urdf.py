@@ -42,7 +42,9 @@ __all__ = ["MUJOCO_COMPILER", "build_urdf", "urdf_string"]
 #: inertia [kg m^2] (MuJoCo's mjMINVAL is 1e-15), fixed links kept as bodies (their frames).
 MUJOCO_COMPILER = {"boundmass": "1e-12", "boundinertia": "1e-15", "fusestatic": "false"}
 
-_EFFORT = 50.0  # [N m] the motors' URDF effort limit (not in the paper)
+#: The motors' effort limit [N m] in the URDF and the MJCF's ctrlrange/forcerange (not in
+#: the paper).
+MOTOR_EFFORT = 50.0
 _VELOCITY = 20.0  # [rad/s] the motors' URDF velocity limit (not in the paper)
 _PASSIVE_VELOCITY = 100.0  # [rad/s, m/s] the passive joints' URDF velocity limit
 _SLIDE_RANGE = 1.5  # [m] the platform slides' URDF limits
@@ -150,7 +152,7 @@ def build_urdf(params: DeltaParameters | None = None, name: str = "delta") -> ET
             p.Rb * u,
             (0, 0, phi),
             (0, 1, 0),
-            (_EFFORT, _VELOCITY, p.q_min, p.q_max),
+            (MOTOR_EFFORT, _VELOCITY, p.q_min, p.q_max),
         )
         inertial(arm, p.m_a, (p.lc, 0, 0), arm_inertia(p))
         box = ("box", {"size": _vec((p.L, ARM_WIDTH, ARM_HEIGHT))})
