@@ -76,7 +76,7 @@ def test_the_model_gap_is_inertial() -> None:
     from reports.speed import model_gap
 
     a, b = model_gap(1.0, 2, per_move=8), model_gap(3.0, 2, per_move=8)
-    assert b["gap_Nm"] / a["gap_Nm"] == pytest.approx(9.0, rel=1e-9)
+    assert b["gap_N_m"] / a["gap_N_m"] == pytest.approx(9.0, rel=1e-9)
     assert b["peak_acceleration_m_s2"] / a["peak_acceleration_m_s2"] == pytest.approx(9.0)
     assert b["peak_speed_m_s"] / a["peak_speed_m_s"] == pytest.approx(3.0)
 
@@ -136,7 +136,7 @@ def test_readme_study_1_table_is_the_report() -> None:
         gap = data["model_gap"][f"s1/{r[0]}"]
         assert _same(r[1], gap["peak_acceleration_m_s2"])
         value, pct = r[2].split(" ", 1)
-        assert _same(value, gap["gap_Nm"]) and _same(pct.strip("()"), gap["gap_relative_pct"])
+        assert _same(value, gap["gap_N_m"]) and _same(pct.strip("()"), gap["gap_relative_percent"])
         for cell, c in zip(r[3:], ["PD", "PD + BSNN", "PID", "CT-paper", "CT-full"], strict=True):
             assert _same(cell, data["tracking"][f"s1/{r[0]}/{c}"]["rmse"]), (r, c)
 
@@ -177,8 +177,8 @@ def test_readme_study_3_table_is_the_report() -> None:
             assert _same(cells[0], 100 * d["load_fraction"])
             assert _same(cells[1], d["pd_rmse_joint_deg"])
             assert _same(cells[2], d["pd_ratio_to_scenario1"])
-            assert _same(cells[3], d["improvement_joint_pct"])
-            assert _same(cells[4], d["improvement_cartesian_pct"])
+            assert _same(cells[3], d["improvement_joint_percent"])
+            assert _same(cells[4], d["improvement_cartesian_percent"])
             checked += 1
     assert checked == 10  # scenario 1, six schedules, three random seeds
 

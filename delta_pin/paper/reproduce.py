@@ -39,6 +39,7 @@ from ..files import MANIFEST, check_results_folder, staged_folder, write_text_at
 from ..progress import ProgressBar
 from ..provenance import provenance
 from ..robot.parameters import DeltaParameters
+from ..schema import metric_columns
 from ..sim.jsonfile import write_json
 from ..sim.plan import check_control_dt
 from ..sim.results import RunResult, run_name
@@ -68,6 +69,7 @@ class Reproduction:
         checks: the acceptance checks per plant.
         files: every file written.
         wall_time: total wall-clock time [s]; run_times: per run [s].
+        mass_model: the full plant's mass model.
     """
 
     out_dir: Path
@@ -78,6 +80,26 @@ class Reproduction:
     files: list[Path] = field(default_factory=list)
     wall_time: float = 0.0
     run_times: dict[str, float] = field(default_factory=dict)
+    mass_model: str = "distributed"
+
+    def rows(self) -> list[dict[str, Any]]:
+        """One row per run in the schema of every table (:mod:`delta_pin.schema`): ``plant``,
+        ``scenario``, ``controller``, ``mass_model``, ``n_samples``, ``simulated_s`` and the
+        run's :func:`~delta_pin.schema.metric_columns`; with a sweep's table they form one
+        table (``pyarrow.concat_tables(..., promote_options="default")``)."""
+        out = []
+        for (plant, scenario, controller), run in self.results.items():
+            row: dict[str, Any] = {
+                "plant": plant,
+                "scenario": int(scenario),
+                "controller": controller,
+                "mass_model": self.mass_model if plant == "full" else None,
+                "n_samples": len(run),
+                "simulated_s": float(run.t[-1]) if len(run) else 0.0,
+            }
+            row.update(metric_columns(run.metrics))
+            out.append(row)
+        return out
 
     @property
     def passed(self) -> bool:
@@ -217,7 +239,9 @@ def reproduce(
     )
     text = "\n".join(text_parts)
     print(text, file=stream, end="")
-    return Reproduction(out, results, text, markdown, checks, files, wall, done.run_times)
+    return Reproduction(
+        out, results, text, markdown, checks, files, wall, done.run_times, mass_model
+    )
 
 
 @dataclass

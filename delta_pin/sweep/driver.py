@@ -22,6 +22,8 @@ from .._version import __version__
 from ..errors import InvalidParameterError, SweepEngineError, SweepWriteError
 from ..progress import ProgressBar
 from ..provenance import provenance
+from ..schema import METRIC_COLUMNS as SCHEMA_METRICS
+from ..schema import knob_columns
 from ..validation import file_path
 from .engines import Engine, check_engine, default_workers, make_engine
 from .planning import Case, Plan, canonical_json, plan_cases
@@ -127,11 +129,7 @@ def _chunks(cases: Iterable[Case], size: int) -> Iterator[tuple[Case, ...]]:
 
 
 #: The metric columns a batch check compares (every float the rows carry about the run).
-_CHECKED = (
-    "rmse_cartesian_cm", "rmse_joint_deg", "max_cartesian_error_cm", "max_joint_error_1_deg",
-    "max_joint_error_2_deg", "max_joint_error_3_deg", "tau_rms_1_Nm", "tau_rms_2_Nm",
-    "tau_rms_3_Nm", "tau_max_1_Nm", "tau_max_2_Nm", "tau_max_3_Nm",
-)  # fmt: skip
+_CHECKED = SCHEMA_METRICS
 
 
 def _batch_check(plan: Plan, rows: list[dict[str, Any]], k: int) -> dict[str, Any]:
@@ -183,7 +181,7 @@ def _lost_row(case: Case, reason: str) -> dict[str, Any]:
         delta_pin_version=__version__,
         finished_utc=datetime.now(timezone.utc).isoformat(timespec="milliseconds"),
     )
-    row.update(case.config)
+    row.update(knob_columns(case.config))
     return row
 
 

@@ -39,6 +39,7 @@ from typing import IO, Any
 from ..bounded import Unreadable, open_regular, read_bounded
 from ..errors import SweepEngineError, SweepFolderError, SweepWriteError, shown
 from ..files import atomic_write, write_text_atomic
+from ..schema import arrow_table
 from ..validation import file_path
 from .worker import METRIC_COLUMNS
 
@@ -52,12 +53,16 @@ __all__ = [
     "rows_table",
     "load_results",
     "FORMAT",
+    "OLD_FORMATS",
     "MAX_MANIFEST_BYTES",
     "MAX_ROW_BYTES",
 ]
 
 #: The manifest's format tag.
-FORMAT = "delta-pin sweep 1"
+FORMAT = "delta-pin sweep 2"
+#: The format of the folders written before the one schema (:mod:`delta_pin.schema`):
+#: ``tau_rms_1_Nm``, dotted knob columns (``encoder.bits``); refused, never mixed.
+OLD_FORMATS = ("delta-pin sweep 1",)
 ROWS = "rows.jsonl"
 TABLE = "results.parquet"
 MANIFEST = "manifest.json"
@@ -167,6 +172,15 @@ def read_sweep_manifest(folder: str | Path) -> dict[str, Any] | None:
         raise bad(f"not JSON ({exc})") from None
     if not isinstance(data, dict):
         raise bad(f"a JSON {type(data).__name__}, not an object")
+    if data.get("format") in OLD_FORMATS:
+        raise SweepFolderError(
+            root,
+            f"written by an earlier delta-pin (format {data['format']!r}: columns such as "
+            "tau_rms_1_Nm and encoder.bits, now torque_rms_1_N_m and encoder_bits); it is "
+            "neither resumed nor read, so that one table never mixes two spellings; run the "
+            "spec again into a new folder (--out NEW: the same cases, the same case ids)",
+            MANIFEST,
+        )
     if data.get("format") != FORMAT:
         raise bad(f"format={shown(data.get('format'))}")
     if not isinstance(data.get("cases_sha256"), str):
@@ -264,28 +278,11 @@ def _unique(rows: Iterable[Mapping[str, Any]]) -> list[Mapping[str, Any]]:
 
 
 def rows_table(rows: Iterable[Mapping[str, Any]]) -> Any:
-    """A ``pyarrow.Table`` of rows: the fixed columns first, then the others (rest errors,
-    knobs) in order of first appearance; a missing value is null. A column whose values
-    have no common Arrow type (a controller option that is a number here and a string
-    there) is stored as JSON text."""
-    import pyarrow as pa
-
-    rows = _unique(rows)
-    names = list(METRIC_COLUMNS)
-    known = set(names)
-    for row in rows:
-        for key in row:
-            if key not in known:
-                known.add(key)
-                names.append(key)
-    columns = {}
-    for name in names:
-        values = [row.get(name) for row in rows]
-        try:
-            columns[name] = pa.array(values)
-        except (pa.ArrowInvalid, pa.ArrowTypeError):
-            columns[name] = pa.array([None if v is None else json.dumps(v) for v in values])
-    return pa.table(columns)
+    """A ``pyarrow.Table`` of rows (the first of each case id, by case index): the fixed
+    columns first, then the others (rest errors, knobs) in order of first appearance, each
+    of its type in :mod:`delta_pin.schema` (:func:`~delta_pin.schema.arrow_table`: a
+    missing value is null, a column of mixed values JSON text)."""
+    return arrow_table(_unique(rows), METRIC_COLUMNS)
 
 
 def results_manifest(out: str | Path) -> dict[str, Any]:

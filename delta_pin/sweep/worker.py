@@ -21,6 +21,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from .._version import __version__
+from ..schema import METRIC_COLUMNS as SCHEMA_METRICS
+from ..schema import knob_columns, metric_columns
 from .planning import Case, canonical_json, robot_time
 
 if TYPE_CHECKING:
@@ -38,7 +40,8 @@ __all__ = [
     "unwritten",
 ]
 
-#: The columns every row has, in the table's order (units in the names).
+#: The columns every row has, in the table's order (:mod:`delta_pin.schema`: units in the
+#: names, no dots); the knobs follow, each as :func:`~delta_pin.schema.column_name` of its key.
 METRIC_COLUMNS: tuple[str, ...] = (
     "case_index",
     "case_id",
@@ -47,18 +50,7 @@ METRIC_COLUMNS: tuple[str, ...] = (
     "error",
     "diverged",
     "diverged_at_s",
-    "rmse_cartesian_cm",
-    "rmse_joint_deg",
-    "max_cartesian_error_cm",
-    "max_joint_error_1_deg",
-    "max_joint_error_2_deg",
-    "max_joint_error_3_deg",
-    "tau_rms_1_Nm",
-    "tau_rms_2_Nm",
-    "tau_rms_3_Nm",
-    "tau_max_1_Nm",
-    "tau_max_2_Nm",
-    "tau_max_3_Nm",
+    *SCHEMA_METRICS,
     "robot_time_s",
     "simulated_s",
     "n_samples",
@@ -234,8 +226,7 @@ def case_row(
     except Exception as exc:  # e.g. replay arrays that cannot be built: an error row
         row.update(status="error", error_type=type(exc).__name__, error=_message(exc))
     row["wall_time_s"] = wall
-    for key, value in case.config.items():
-        row[key] = value
+    row.update(knob_columns(case.config))
     row.update(
         config_json=canonical_json(dict(case.config)),
         delta_pin_version=__version__,
@@ -270,16 +261,4 @@ def _metrics(row: dict[str, Any], result: Any) -> None:
         if row["error"] is None:
             row["error"] = f"metrics: {exc}"
         return
-    row["rmse_cartesian_cm"] = m.rmse_cartesian_cm
-    row["rmse_joint_deg"] = m.rmse_joint_deg
-    row["max_cartesian_error_cm"] = m.max_cartesian_error_cm
-    for i in range(3):
-        row[f"max_joint_error_{i + 1}_deg"] = float(m.max_joint_error_deg[i])
-        if m.torque_rms is not None and m.torque_max is not None:
-            row[f"tau_rms_{i + 1}_Nm"] = float(m.torque_rms[i])
-            row[f"tau_max_{i + 1}_Nm"] = float(m.torque_max[i])
-    for rest in m.steady_state:
-        label = rest.name or f"segment{rest.index}"
-        ok = rest.n_samples > 0
-        row[f"rest_{label}_joint_error_deg"] = rest.joint_error_deg if ok else None
-        row[f"rest_{label}_cartesian_error_cm"] = rest.cartesian_error_cm if ok else None
+    row.update(metric_columns(m))

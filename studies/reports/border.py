@@ -63,7 +63,7 @@ def _options(row: Row) -> tuple[float, float, float, int]:
     import controllers
 
     def get(name: str, default: float) -> float:
-        value = row.get(f"controller_options.{name}")
+        value = row.get(f"controller_options_{name}")
         return default if value is None else value
 
     return (
@@ -86,7 +86,7 @@ def _bracket(points: list[tuple[float, bool]]) -> tuple[float | None, float | No
 def report(rows: Sequence[Row], out: Path) -> dict[str, Any]:
     import controllers
 
-    kp, kd, dt = controllers.KP_PAPER, controllers.KD_PAPER, 1.0 / rows[0]["control_rate_hz"]
+    kp, kd, dt = controllers.KP_PAPER, controllers.KD_PAPER, 1.0 / rows[0]["control_rate_Hz"]
     plant = rows[0]["plant"]
     pd = next(r for r in rows if r["controller"] == "pd")
     base, pd_tau = pd["rmse_joint_deg"], tau_max(pd)
@@ -136,7 +136,7 @@ def report(rows: Sequence[Row], out: Path) -> dict[str, Any]:
         "mass_eigen_range_kg_m2": [mu_min, mu_max],
         "predicted_border_gamma_ke_routh": routh,
         "predicted_border_gamma_ke_discrete": discrete,
-        "pd_tau_max_Nm": pd_tau,
+        "pd_tau_max_N_m": pd_tau,
         "measured_border_gamma_ke": list(main[:2]),
         "measured_border_separates": main[2],
         "measured_ringing_gamma_ke": list(ring[:2]),
@@ -207,7 +207,7 @@ def _text(
         f"PD + BSNN (error training) on the {plant} plant, scenario 1, the default cycle; "
         f"the improvement is 1 - RMSE_J / RMSE_J(PD), PD {s['pd_rmse_joint_deg']:.4f} deg. "
         "'div. t': the run diverged (|q_d - q| > 0.5 rad) at t; '(r)': ringing, a peak motor "
-        f"torque above {RINGING:g} times the PD's ({s['pd_tau_max_Nm']:.2f} N m), i.e. a "
+        f"torque above {RINGING:g} times the PD's ({s['pd_tau_max_N_m']:.2f} N m), i.e. a "
         "sustained oscillation that the divergence check does not catch.\n",
         "## gamma (rows) x k_e [N m/rad] (columns), K = 3, input scale 100 1/rad\n",
         table(["gamma \\ k_e"] + [f"{k:g}" for k in kes], body),

@@ -67,7 +67,7 @@ def max_joint_error(row: Mapping[str, Any]) -> float | None:
 
 
 def tau_max(row: Mapping[str, Any]) -> float | None:
-    values = [row.get(f"tau_max_{i}_Nm") for i in (1, 2, 3)]
+    values = [row.get(f"torque_max_{i}_N_m") for i in (1, 2, 3)]
     return None if any(v is None for v in values) else max(values)  # type: ignore[type-var]
 
 

@@ -62,8 +62,8 @@ def report(rows: Sequence[Row], out: Path) -> dict[str, Any]:
             ratio = pd["rmse_joint_deg"] / base if base else None
             summary[f"{plant}/{key}"] = {
                 "pd_rmse_joint_deg": pd["rmse_joint_deg"],
-                "improvement_joint_pct": imp_j,
-                "improvement_cartesian_pct": imp_c,
+                "improvement_joint_percent": imp_j,
+                "improvement_cartesian_percent": imp_c,
                 "pd_ratio_to_scenario1": ratio,
                 "load_fraction": frac,
             }
@@ -134,15 +134,15 @@ def _answer(summary: dict[str, Any], plants: list[str]) -> str:
     for plant in plants:
         s2 = {k.split("/", 1)[1]: v for k, v in summary.items() if k.startswith(plant + "/")}
         s2.pop("scenario 1", None)
-        low = min(s2, key=lambda k: s2[k]["improvement_joint_pct"])
+        low = min(s2, key=lambda k: s2[k]["improvement_joint_percent"])
         near = min(s2, key=lambda k: abs(s2[k]["pd_ratio_to_scenario1"] - target_ratio))
         out.append(
             f"- {plant}: the smallest improvement is the {low} schedule's "
-            f"({s2[low]['improvement_joint_pct']:.1f} % RMSE_J, "
-            f"{s2[low]['improvement_cartesian_pct']:.1f} % RMSE_C; the paper 33.2 % and "
+            f"({s2[low]['improvement_joint_percent']:.1f} % RMSE_J, "
+            f"{s2[low]['improvement_cartesian_percent']:.1f} % RMSE_C; the paper 33.2 % and "
             f"37.7 %); PD's increase over scenario 1 is nearest the paper's "
             f"({target_ratio:.3f}) with {near} ({s2[near]['pd_ratio_to_scenario1']:.3f}), "
-            f"whose improvement is {s2[near]['improvement_joint_pct']:.1f} %."
+            f"whose improvement is {s2[near]['improvement_joint_percent']:.1f} %."
         )
     return "\n".join(out) + "\n"
 
@@ -153,8 +153,8 @@ def _figure(summary: dict[str, Any], plants: list[str], out: Path) -> None:
     keys = [k.split("/", 1)[1] for k in summary if k.startswith(plant + "/")]
     keys = [k for k in keys if k != "scenario 1"]
     x = range(len(keys))
-    imp_j = [summary[f"{plant}/{k}"]["improvement_joint_pct"] for k in keys]
-    imp_c = [summary[f"{plant}/{k}"]["improvement_cartesian_pct"] for k in keys]
+    imp_j = [summary[f"{plant}/{k}"]["improvement_joint_percent"] for k in keys]
+    imp_c = [summary[f"{plant}/{k}"]["improvement_cartesian_percent"] for k in keys]
     ax = axes[0][0]
     ax.bar([i - 0.2 for i in x], imp_j, 0.4, label="RMSE_J")
     ax.bar([i + 0.2 for i in x], imp_c, 0.4, label="RMSE_C")

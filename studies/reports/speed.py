@@ -70,9 +70,9 @@ def model_gap(
         gap = max(gap, float(np.abs(tau_p - tau_f).max()))
         peak = max(peak, float(np.abs(tau_f).max()))
     return {
-        "gap_Nm": gap,
-        "peak_torque_Nm": peak,
-        "gap_relative_pct": 100.0 * gap / peak,
+        "gap_N_m": gap,
+        "peak_torque_N_m": peak,
+        "gap_relative_percent": 100.0 * gap / peak,
         "peak_speed_m_s": float(np.linalg.norm(dx, axis=1).max()),
         "peak_acceleration_m_s2": float(np.linalg.norm(ddx, axis=1).max()),
     }
@@ -106,9 +106,9 @@ def report(rows: Sequence[Row], out: Path) -> dict[str, Any]:
                     f"{s:g}",
                     f"{g['peak_acceleration_m_s2']:.1f}",
                     f"{g['peak_speed_m_s']:.2f}",
-                    f"{g['peak_torque_Nm']:.2f}",
-                    f"{g['gap_Nm']:.3f}",
-                    f"{g['gap_relative_pct']:.1f} %",
+                    f"{g['peak_torque_N_m']:.2f}",
+                    f"{g['gap_N_m']:.3f}",
+                    f"{g['gap_relative_percent']:.1f} %",
                 ]  # fmt: skip
             )
         parts.append(f"## Scenario {sc}: the model gap\n")
@@ -167,10 +167,10 @@ def _figures(
     fig, axes = figure(1, 2, (11.0, 4.0))
     for sc in scenarios:
         g = [gaps[(sc, s)] for s in speeds]
-        axes[0][0].plot(speeds, [x["gap_Nm"] for x in g], "o-", label=f"gap, scenario {sc}")
-        axes[0][0].plot(speeds, [x["peak_torque_Nm"] for x in g], "s--", ms=4,
+        axes[0][0].plot(speeds, [x["gap_N_m"] for x in g], "o-", label=f"gap, scenario {sc}")
+        axes[0][0].plot(speeds, [x["peak_torque_N_m"] for x in g], "s--", ms=4,
                         label=f"peak torque, scenario {sc}")  # fmt: skip
-        axes[0][1].plot(speeds, [x["gap_relative_pct"] for x in g], "o-", label=f"scenario {sc}")
+        axes[0][1].plot(speeds, [x["gap_relative_percent"] for x in g], "o-", label=f"scenario {sc}")
     axes[0][0].set_yscale("log")
     axes[0][0].set_ylabel("[N m]")
     axes[0][0].set_title("model gap max |tau_paper - tau_full| and peak torque")

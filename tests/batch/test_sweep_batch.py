@@ -22,7 +22,7 @@ SPEC = {
         "payload_mass_kg": [0.5, 1.5],
     },
 }
-METRICS = ("rmse_joint_deg", "rmse_cartesian_cm", "max_joint_error_1_deg", "tau_rms_2_Nm")
+METRICS = ("rmse_joint_deg", "rmse_cartesian_cm", "max_joint_error_1_deg", "torque_rms_2_N_m")
 
 
 def rows(folder: Path) -> dict[str, dict[str, object]]:

@@ -247,8 +247,8 @@ def test_a_row_equals_the_same_run_built_by_hand() -> None:
     same = {"rel": 1e-12, "abs": 0.0}
     assert row["rmse_joint_deg"] == pytest.approx(m.rmse_joint_deg, **same)
     assert row["rmse_cartesian_cm"] == pytest.approx(m.rmse_cartesian_cm, **same)
-    assert row["tau_max_2_Nm"] == pytest.approx(m.torque_max[1], **same)
-    assert row["tau_rms_3_Nm"] == pytest.approx(m.torque_rms[2], **same)
+    assert row["torque_max_2_N_m"] == pytest.approx(m.torque_max[1], **same)
+    assert row["torque_rms_3_N_m"] == pytest.approx(m.torque_rms[2], **same)
     assert row["max_joint_error_1_deg"] == pytest.approx(m.max_joint_error_deg[0], **same)
     assert row["n_samples"] == len(ref) == 801 and row["simulated_s"] == pytest.approx(0.4)
     assert row["wall_time_s"] > 0.0 and json.loads(row["config_json"]) == dict(case.config)
@@ -303,7 +303,7 @@ def pool_run(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
 def test_pool_writes_every_row_once_and_a_rerun_skips_them(pool_run: dict[str, Any]) -> None:
     out, report, rows = pool_run["out"], pool_run["report"], pool_run["rows"]
     assert report.ran == 12 and report.counts["finished"] == 12
-    statuses = {(r["torque_limit_Nm"], r["status"]) for r in rows}
+    statuses = {(r["torque_limit_N_m"], r["status"]) for r in rows}
     assert statuses == {(100.0, "ok"), (0.5, "diverged")}
     assert len({r["case_id"] for r in rows}) == 12
     table = load_results(out)
