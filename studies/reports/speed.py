@@ -170,7 +170,8 @@ def _figures(
         axes[0][0].plot(speeds, [x["gap_N_m"] for x in g], "o-", label=f"gap, scenario {sc}")
         axes[0][0].plot(speeds, [x["peak_torque_N_m"] for x in g], "s--", ms=4,
                         label=f"peak torque, scenario {sc}")  # fmt: skip
-        axes[0][1].plot(speeds, [x["gap_relative_percent"] for x in g], "o-", label=f"scenario {sc}")
+        relative = [x["gap_relative_percent"] for x in g]
+        axes[0][1].plot(speeds, relative, "o-", label=f"scenario {sc}")
     axes[0][0].set_yscale("log")
     axes[0][0].set_ylabel("[N m]")
     axes[0][0].set_title("model gap max |tau_paper - tau_full| and peak torque")
