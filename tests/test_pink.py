@@ -56,7 +56,8 @@ def test_the_jacobian_is_the_derivative_of_the_gap() -> None:
         np.testing.assert_allclose((plus - minus) / (2 * h), jac[:, k], rtol=0, atol=1e-8)
 
 
-def test_relative_frame_tasks_as_constraints_are_infeasible() -> None:
+@pytest.mark.parametrize("solver", SOLVERS)
+def test_relative_frame_tasks_as_constraints_are_infeasible(solver: str) -> None:
     """Why the three-row task: pink imposes all six rows of a RelativeFrameTask, and the
     platform's orientation cannot follow six rod tips' frames at once."""
     robot = delta_pin.load()
@@ -70,7 +71,7 @@ def test_relative_frame_tasks_as_constraints_are_infeasible() -> None:
         task.set_target(pin.SE3.Identity())
         six_rows.append(task)
     with pytest.raises(pink.exceptions.NoSolutionFound):
-        pink.solve_ik(conf, [platform], 0.1, solver=SOLVERS[0], constraints=six_rows)
+        pink.solve_ik(conf, [platform], 0.1, solver=solver, constraints=six_rows)
 
 
 def test_refusals() -> None:
