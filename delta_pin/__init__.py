@@ -42,6 +42,7 @@ from .robot import kinematics
 from .robot.files import model_dir, model_files
 from .robot.loader import load
 from .robot.model import DeltaModel
+from .robot.mujoco_model import mujoco_model
 from .robot.parameters import GRAVITY, DeltaParameters
 from .sim import SCENARIOS, RunResult, Scenario, make_plant, metrics, run_closed_loop, simulate
 from .sim.metrics import Metrics, compute_metrics
@@ -59,11 +60,22 @@ from .trajectory import (
 
 
 def __getattr__(name: str) -> object:
-    """The viewer is imported on first use: meshcat is heavy and only the viewer needs it."""
+    """The viewer and the pink closure tasks are imported on first use: meshcat is heavy and
+    pink optional."""
     if name in ("DeltaViewer", "export_html"):
         from . import view as viewer
 
         return getattr(viewer, name)
+    if name in ("BallClosureTask", "closure_tasks"):
+        try:
+            from .robot import pink_closures
+        except ImportError as exc:
+            if not (exc.name or "").startswith("pink"):
+                raise
+            raise OptionalDependencyError(
+                "pin-pink", "the pink closure tasks", "pip install pin-pink daqp"
+            ) from exc
+        return getattr(pink_closures, name)
     raise AttributeError(f"module 'delta_pin' has no attribute {name!r}")
 
 
@@ -78,6 +90,7 @@ __all__ = [
     "load",
     "model_dir",
     "model_files",
+    "mujoco_model",
     "PaperModel",
     "FullPlant",
     "SimplifiedPlant",
@@ -110,6 +123,8 @@ __all__ = [
     "study",
     "DeltaViewer",
     "export_html",
+    "BallClosureTask",
+    "closure_tasks",
     "AssemblyError",
     "ClosureViolationError",
     "ControllerConfigError",
