@@ -60,16 +60,20 @@ def batch_rate(n: int, duration: float) -> float:
     return n * duration / wall
 
 
-def batch_memory(n: int, duration: float) -> float:
+def batch_memory(n: int, duration: float, record: bool = True) -> float:
     """Peak memory per case [bytes] of N cases on the batch, results kept (numpy's and
-    Python's allocations, traced by tracemalloc in a run of its own: tracing slows it)."""
+    Python's allocations, traced by tracemalloc in a run of its own: tracing slows it;
+    the configs are made before), with every signal recorded or (``record=False``) the
+    metrics accumulated in the loop, every case's metrics then read."""
     import tracemalloc
 
     from delta_pin.batch.engine import run_batch
 
     cfgs = configs(n, duration)
     tracemalloc.start()
-    run_batch(cfgs)
+    outs = run_batch(cfgs, record=record)
+    for o in outs:
+        assert o.result is not None and o.result.metrics.n_samples > 0
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     return peak / n
@@ -147,6 +151,7 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=2.0, help="robot time of a case [s]")
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1, help="threads")
     ap.add_argument("--no-compile", action="store_true", help="skip the first-use compile")
+    ap.add_argument("--memory-n", type=int, default=100000, help="largest N of the memory run")
     args = ap.parse_args()
     import numba
 
@@ -167,6 +172,9 @@ def main() -> None:
         mem = batch_memory(min(n, 100), args.duration)
         vs_mj = f"{rate / mj:8.1f}" if mj else "     n/a"
         print(f"{n:<6d} {rate:18.1f}   {rate / single:8.1f}   {vs_mj}   {mem / 1e3:10.1f} kB")
+    print("memory per case without recording (metrics accumulated in the loop, all read):")
+    for n, dur in ((1000, args.duration), (10000, 0.2), (int(args.memory_n), 0.2)):
+        print(f"  N = {n:<7d} {dur:4g} s each: {batch_memory(n, dur, record=False) / 1e3:8.2f} kB")
     if not args.no_compile:
         print(f"first-use compile (fresh process, empty cache): {compile_time():.1f} s")
 

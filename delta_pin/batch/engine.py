@@ -27,7 +27,7 @@ from ..sim.results import RunResult
 from ..trajectory.cycle import CartesianTrajectory, SampledReference
 from ..typing import Array
 from ..validation import file_stem, positive_int
-from . import loop
+from . import loop, summary
 from .control import KINDS, controller_arrays
 from .model_based import MODEL_SIZE
 from .store import Bounded
@@ -50,14 +50,15 @@ BATCH, SINGLE = "batch", "single"
 DEFAULT_CHUNK = 64
 
 
-@dataclass
+@dataclass(slots=True)
 class Outcome:
-    """What one case gave: its result (complete, or up to where it stopped), the error
+    """What one case gave: its result (complete, or up to where it stopped; a
+    :class:`~.summary.RunSummary` for a batched case run without recording), the error
     that stopped it (``None``: complete; a :class:`SimulationDivergedError` with the
     partial result; or another DeltaError raised for the case) and the engine that ran it
     (:data:`BATCH` or :data:`SINGLE`)."""
 
-    result: RunResult | None
+    result: RunResult | summary.RunSummary | None
     error: BaseException | None
     engine: str
 
@@ -91,14 +92,14 @@ class _Prepared:
     trajectory: CartesianTrajectory
     scenario: Any
     ref: SampledReference
-    on: Any
+    on: Any  # idem
     dt: float
     substeps: int
     controller: Any
     arrays: Any
-    robots: Array
+    robots: Any  # Array while its chunk runs (:func:`_load`), else None
     plants: Array
-    noise: tuple[Array, Array] | None
+    noise: tuple[Array, Array] | None  # idem
     resolution: float
     params: DeltaParameters
 
@@ -118,6 +119,7 @@ class _Cache:
 
     def __init__(self) -> None:
         self.paths: dict[tuple[Any, ...], tuple[CartesianTrajectory, Any]] = {}
+        self.scenarios: dict[tuple[Any, ...], Any] = {}
 
     def cycle(
         self, config: RunConfig, cycle: Any, params: DeltaParameters
@@ -128,7 +130,10 @@ class _Cache:
         from ..sim.building import case_path, case_scenario
         from ..sim.schedules import PAYLOAD_SCHEDULES
 
-        scenario = case_scenario(config)
+        scenario = self.scenarios.get((config.scenario, config.payload_mass_kg))
+        if scenario is None:
+            scenario = case_scenario(config)
+            self.scenarios[(config.scenario, config.payload_mass_kg)] = scenario
         schedule = PAYLOAD_SCHEDULES.get(config.payload_schedule)
         seed = config.payload_seed if schedule is None or schedule.seeded else None
         source = config.cycle if cycle is None else id(cycle)
@@ -251,15 +256,8 @@ def _prepare(
     dt = plant_step(config.plant, config.plant_dt_s, dt_c)
     substeps = plant_substeps(dt, dt_c)
     ref = cache.reference(traj, dt_c, config.duration_s)
-    on = scenario.schedule(ref.t, ref.payload, traj.payload_intervals)
     ctrl, arrays = cache.controller(config, dt_c, params)
     if config.plant == "full":
-        robots = np.stack(
-            [
-                cache.robot(params, config.mass_model, None),
-                cache.robot(params, config.mass_model, scenario.payload),
-            ]
-        )
         plants = np.zeros((2, 1))
     else:  # the simplified plant as the single path builds it, without and with the load
         from ..sim.building import plant_of
@@ -269,14 +267,33 @@ def _prepare(
         plant.set_payload(None)
         off = plant_array(plant)
         plant.set_payload(scenario.payload)
-        plants, robots = np.stack([off, plant_array(plant)]), np.zeros((2, 1))
+        plants = np.stack([off, plant_array(plant)])
     resolution = config.encoder_step_rad
     name = f"case{index}"
     return _Prepared(
-        index, config, name, traj, scenario, ref, on, dt, substeps, ctrl,
-        arrays, robots, plants, _noise(config, len(ref)), resolution or 0.0,
-        params,
+        index, config, name, traj, scenario, ref, None, dt, substeps, ctrl,
+        arrays, None, plants, None, resolution or 0.0, params,
     )  # fmt: skip
+
+
+def _load(p: _Prepared, cache: _Cache) -> None:
+    """What a case holds only while its chunk runs (its size grows with the run, or is the
+    same for many cases): the payload flags a period, the robot arrays without and with the
+    payload (the simplified plant: the lengths, for X of its angles), the encoder's noise."""
+    p.on = p.scenario.schedule(p.ref.t, p.ref.payload, p.trajectory.payload_intervals)
+    if p.config.plant == "full":
+        mm = p.config.mass_model
+        p.robots = np.stack(
+            [cache.robot(p.params, mm, None), cache.robot(p.params, mm, p.scenario.payload)]
+        )
+    else:
+        kin = cache.robot(p.params, "distributed", None)
+        p.robots = np.stack([kin, kin])
+    p.noise = _noise(p.config, len(p.ref))
+
+
+def _unload(p: _Prepared) -> None:
+    p.on = p.robots = p.noise = None
 
 
 def run_batch(
@@ -286,6 +303,7 @@ def run_batch(
     *,
     names: Sequence[str] | None = None,
     chunk: int = DEFAULT_CHUNK,
+    record: bool = True,
 ) -> list[Outcome]:
     """Run every case of ``configs``; one :class:`Outcome` per case, in order.
 
@@ -296,13 +314,18 @@ def run_batch(
         params: the robot (default the paper's).
         names: the results' names (default ``case<i>``).
         chunk: cases per call of the compiled loop (their signals are held at once).
+        record: record every signal (each batched case's result a
+            :class:`~delta_pin.sim.results.RunResult`); ``False``: the loop accumulates the
+            metrics only and each batched case's result is a :class:`~.summary.RunSummary`
+            (a few hundred bytes; the cases on the single-case path keep their RunResult).
 
     A case that fails to build (an invalid option) is an outcome with its error, as is a
     diverging one (with its partial result); the others go on.
 
     Raises:
         InvalidParameterError: ``configs`` is not a sequence of :class:`RunConfig`, or
-            ``cycle``, ``params``, ``names`` or ``chunk`` is not of the kind above (before
+            ``cycle``, ``params``, ``names``, ``chunk`` or ``record`` is not of the kind above
+            (before
             anything runs).
     """
     from ..sim.building import build_run
@@ -316,6 +339,8 @@ def run_batch(
     if params is not None and not isinstance(params, DeltaParameters):
         raise InvalidParameterError("params", params, "a DeltaParameters or None")
     size = positive_int("chunk", chunk)
+    if not isinstance(record, bool):
+        raise InvalidParameterError("record", record, "True or False")
     if names is not None:
         if isinstance(names, (str, bytes)) or len(names) != len(configs):
             raise InvalidParameterError("names", names, f"{len(configs)} file-name stems")
@@ -366,25 +391,44 @@ def run_batch(
         groups.setdefault(key, []).append(p)
     for members in groups.values():
         for s in range(0, len(members), size):
-            for p, outcome in zip(members[s : s + size], _run_chunk(members[s : s + size]),
-                                  strict=True):  # fmt: skip
+            part = members[s : s + size]
+            for p in part:
+                _load(p, cache)
+            for p, outcome in zip(part, _run_chunk(part, record), strict=True):
                 out[p.index] = outcome
+                _unload(p)
     return [o for o in out if o is not None]
 
 
-def _run_chunk(cases: list[_Prepared]) -> list[Outcome]:
+def _run_chunk(cases: list[_Prepared], record: bool = True) -> list[Outcome]:
     from . import kernels
 
     n_rob = len(cases)
     refs: dict[int, int] = {}
     ref_list: list[SampledReference] = []
+    wins: list[Array] = []
     for p in cases:
         if id(p.ref) not in refs:
             refs[id(p.ref)] = len(ref_list)
             ref_list.append(p.ref)
+            wins.append(np.zeros((0, 4)) if record else summary.windows(p.ref.t, p.trajectory))
     n_max = max(len(r) for r in ref_list)
     ref_q = np.zeros((len(ref_list), n_max, 3))
     ref_dq = np.zeros((len(ref_list), n_max, 3))
+    w_max = max(1, max(len(w) for w in wins))
+    win = np.zeros((len(ref_list), w_max, 4))
+    n_win = np.array([len(w) for w in wins], dtype=np.int64)
+    for j, w in enumerate(wins):
+        win[j, : len(w)] = w
+    ref_x = np.zeros((len(ref_list), n_max if not record else 1, 3))
+    if not record:
+        for j, r in enumerate(ref_list):
+            ref_x[j, : len(r)] = r.x
+    acc = np.zeros((n_rob, summary.accumulator_size(w_max)))
+    if not record:
+        for i, p in enumerate(cases):
+            row = summary.empty_row(wins[refs[id(p.ref)]])
+            acc[i, : len(row)] = row
     ref_ddq = np.zeros((len(ref_list), n_max, 3))
     for j, r in enumerate(ref_list):
         ref_q[j, : len(r)], ref_dq[j, : len(r)], ref_ddq[j, : len(r)] = r.q, r.dq, r.ddq
@@ -427,8 +471,9 @@ def _run_chunk(cases: list[_Prepared]) -> list[Outcome]:
         "coef": first.coef,
         "active": first.active,
     }
-    rec = {k: np.zeros((n_rob, n_max, 3)) for k in ("q", "qt", "dq", "tau", "x")}
-    terms = np.zeros((n_rob, n_max, 2, 3))
+    n_rec = n_max if record else 1  # the summary records nothing
+    rec = {k: np.zeros((n_rob if record else 1, n_rec, 3)) for k in ("q", "qt", "dq", "tau", "x")}
+    terms = np.zeros((n_rob if record else 1, n_rec, 2, 3))
     status = np.zeros(n_rob, dtype=np.int64)
     n_done = np.zeros(n_rob, dtype=np.int64)
     q_end, t_end = np.zeros((n_rob, 6)), np.zeros(n_rob)
@@ -438,9 +483,23 @@ def _run_chunk(cases: list[_Prepared]) -> list[Outcome]:
     t0 = time.perf_counter()
     kernels.run_loop(
         *c.values(), rec["q"], rec["qt"], rec["dq"], rec["tau"], rec["x"], terms, status,
-        n_done, q_end, t_end, ref_ddq, model,
+        n_done, q_end, t_end, ref_ddq, model, not record, ref_x, win, n_win, acc,
     )  # fmt: skip
     wall = (time.perf_counter() - t0) / n_rob
+    if not record:
+        return [
+            _summary_outcome(
+                p,
+                acc[i],
+                wins[refs[id(p.ref)]],
+                int(status[i]),
+                int(n_done[i]),
+                q_end[i],
+                float(t_end[i]),
+                wall,
+            )  # fmt: skip
+            for i, p in enumerate(cases)
+        ]
     return [
         _outcome(
             p, i, rec, terms, int(status[i]), int(n_done[i]), q_end[i], float(t_end[i]), wall
@@ -511,7 +570,38 @@ def _outcome(
     )
     if status == loop.DONE:
         return Outcome(result, None, BATCH)
+    err = _stop_error(p, status, j, q_end, t_end)
     result.complete = False
+    result.failure = err.reason
+    err.partial = result
+    return Outcome(result, err, BATCH)
+
+
+def _summary_outcome(
+    p: _Prepared, acc: Array, win: Array, status: int, j: int, q_end: Array, t_end: float,
+    wall: float,
+) -> Outcome:  # fmt: skip
+    """A case run with ``record=False``: its :class:`~.summary.RunSummary`."""
+    result = summary.RunSummary(
+        name=p.name, plant=p.config.plant, controller=p.controller.name, scenario=p.scenario,
+        trajectory=p.trajectory, control_dt=p.ref.dt, n_samples=j, t=p.ref.t, window=win,
+        accumulators=acc.copy(), wall_time=wall, params=p.params,
+    )  # fmt: skip
+    if status == loop.DONE:
+        return Outcome(result, None, BATCH)
+    err = _stop_error(p, status, j, q_end, t_end)
+    result.complete = False
+    result.failure = err.reason
+    err.partial = result
+    return Outcome(result, err, BATCH)
+
+
+def _stop_error(
+    p: _Prepared, status: int, j: int, q_end: Array, t_end: float
+) -> SimulationDivergedError:
+    """The error of a run that stopped with ``status`` after j samples, as the single path
+    raises it."""
+    ref = p.ref
     k = min(j, len(ref) - 1)
     q, dq = q_end[:3].copy(), q_end[3:].copy()
     if status == loop.TRACKING:  # the single path's own message
@@ -529,9 +619,7 @@ def _outcome(
         # a stop at the control instant (the controller's) is at t_k, as on the single path
         at = float(ref.t[k]) if status in (loop.TORQUE, loop.CONTROLLER) else t_end
         err = SimulationDivergedError(at, q, dq, loop.REASONS[status])
-    result.failure = err.reason
-    err.partial = result
-    return Outcome(result, err, BATCH)
+    return err
 
 
 class BatchController(Protocol):
@@ -595,6 +683,7 @@ def run_with(
         if why is not None:
             raise InvalidParameterError(f"configs[{i}]", config.plant, f"a batched case: {why}")
         p = _prepare(i, config, cycle, robot, cache)
+        _load(p, cache)
         if p.noise is not None or p.resolution:
             raise InvalidParameterError(f"configs[{i}]", "encoder", "exact angles (no encoder)")
         cases.append(p)

@@ -42,7 +42,7 @@ from numba.core import event
 
 from ..progress import say
 from . import closed_form as cf
-from . import control, loop, model_based, simplified
+from . import control, loop, model_based, simplified, summary
 
 __all__ = [
     "COMPILE_MESSAGE",
@@ -66,7 +66,13 @@ COMPILE_MESSAGE = "delta-pin: compiling the batch kernels (first use, cached on 
 
 _PARALLEL = frozenset({"dynamics_batch", "forward_dynamics_batch", "run_loop", "advance"})
 # one namespace for every compiled function: each module's names, then the compiled builds
-_namespace: dict[str, Any] = {**vars(control), **vars(model_based), **vars(loop), **vars(cf)}
+_namespace: dict[str, Any] = {
+    **vars(summary),
+    **vars(control),
+    **vars(model_based),
+    **vars(loop),
+    **vars(cf),
+}
 _namespace["prange"] = numba.prange
 _ours: set[int] = set()
 _announced = False
@@ -130,6 +136,8 @@ for _name in model_based.HELPERS[:-1]:
 model_torque = _compiled("model_torque", model_based)
 paper_model_terms = _simplified["model_terms"]
 paper_model_gravity = _simplified["model_gravity"]
+for _name in summary.HELPERS:
+    _compiled(_name, summary)
 for _name in loop.HELPERS[:-2]:
     _compiled(_name, loop)
 advance = _compiled("advance", loop)

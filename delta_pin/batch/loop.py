@@ -25,6 +25,7 @@ from .closed_form import OK, forward_dynamics_into, platform_position
 from .control import COMPUTED_TORQUE, PD, PD_BSNN, PID, pd_torque, pdbsnn_torque, pid_torque
 from .model_based import model_torque
 from .simplified import plant_step as simplified_step
+from .summary import accumulate
 
 __all__ = [
     "RUNNING",
@@ -330,6 +331,11 @@ def run_loop(
     t_end: np.ndarray,
     ref_ddq: np.ndarray,
     model: np.ndarray,
+    summary: bool,
+    ref_x: np.ndarray,
+    win: np.ndarray,
+    n_win: np.ndarray,
+    acc: np.ndarray,
 ) -> None:
     """N closed-loop runs on the full plant (``plant_kind`` :data:`FULL`) or the simplified
     plant (:data:`SIMPLIFIED`), one robot per parallel iteration.
@@ -354,6 +360,11 @@ def run_loop(
     module; q_end[i] the true angles and velocities (6,) [rad, rad/s] where the run
     stopped, t_end[i] the plant's time there [s] (the plant steps' dt summed, as the plants
     count it).
+
+    With ``summary`` nothing is recorded (the rec_* arrays may be of any size): instead
+    acc[i] accumulates the metrics (:func:`~delta_pin.batch.summary.accumulate`, the
+    reference's platform centre ref_x [m] and its windows win[r] (W, 4), n_win[r] of them;
+    the platform centre of the simplified plant's angles from robots[i, 0]'s lengths).
     """
     n_rob = q0.shape[0]
     for i in prange(n_rob):
@@ -412,12 +423,15 @@ def run_loop(
             if not math.isfinite(tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]):
                 code = TORQUE
                 break
-            if plant_kind == FULL:
+            if plant_kind == FULL or summary:
                 platform_position(robot, q, x)
-            for j in range(3):
-                rec_q[i, k, j], rec_qt[i, k, j], rec_dq[i, k, j] = qm[j], q[j], dqm[j]
-                rec_tau[i, k, j], rec_x[i, k, j] = tau[j], x[j]
-                rec_terms[i, k, 0, j], rec_terms[i, k, 1, j] = terms[0, j], terms[1, j]
+            if summary:
+                accumulate(acc[i], ref_x[r, k], ref_q[r, k], q, x, tau, win[r], n_win[r], k)
+            else:
+                for j in range(3):
+                    rec_q[i, k, j], rec_qt[i, k, j], rec_dq[i, k, j] = qm[j], q[j], dqm[j]
+                    rec_tau[i, k, j], rec_x[i, k, j] = tau[j], x[j]
+                    rec_terms[i, k, 0, j], rec_terms[i, k, 1, j] = terms[0, j], terms[1, j]
             k += 1
             if k == n:
                 break

@@ -103,6 +103,11 @@ class RunResult:
         return int(self.t.shape[0])
 
     @property
+    def t_last(self) -> float:
+        """The time of the last sample [s] (0 without one)."""
+        return float(self.t[-1]) if len(self) else 0.0
+
+    @property
     def e_q(self) -> Array:
         """Joint tracking error q_d - q [rad] (true angles), (N, 3)."""
         return self.q_desired - self.q_true

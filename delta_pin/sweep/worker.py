@@ -180,7 +180,10 @@ def run_chunk(chunk: Chunk, runs_dir: str | None = None) -> list[dict[str, Any]]
             cases.append(case)
         except Exception as exc:
             rows[case.index] = case_row(case, None, exc, "single", 0.0, runs_dir)
-    outcomes = run_batch(configs, [dict(c.cycle) for c in cases], names=[c.case_id for c in cases])
+    outcomes = run_batch(  # the rows need the metrics only, unless the runs are saved
+        configs, [dict(c.cycle) for c in cases], names=[c.case_id for c in cases],
+        record=runs_dir is not None,
+    )  # fmt: skip
     wall = (time.perf_counter() - t0) / max(1, len(cases))
     for case, out in zip(cases, outcomes, strict=True):
         rows[case.index] = case_row(case, out.result, out.error, out.engine, wall, runs_dir)
@@ -250,7 +253,7 @@ def _metrics(row: dict[str, Any], result: Any) -> None:
     """The run's metrics into ``row``; a partial run whose metrics cannot be computed keeps
     them empty."""
     row["n_samples"] = len(result)
-    row["simulated_s"] = float(result.t[-1]) if len(result) else 0.0
+    row["simulated_s"] = result.t_last
     row["loop_wall_time_s"] = float(result.wall_time)
     row["closure_residual_m"] = result.closure_residual
     if len(result) < 1:

@@ -20,7 +20,15 @@ import controllers
 from delta_pin.batch import loop, model_based
 from delta_pin.batch import simplified as sp
 from delta_pin.batch.control import controller_arrays
-from delta_pin.batch.engine import BATCH, _Cache, _prepare, _run_chunk, run_batch, unbatchable
+from delta_pin.batch.engine import (
+    BATCH,
+    _Cache,
+    _load,
+    _prepare,
+    _run_chunk,
+    run_batch,
+    unbatchable,
+)
 from delta_pin.dynamics import FullModel, PaperModel
 from delta_pin.errors import (
     AssemblyError,
@@ -304,7 +312,9 @@ def test_a_model_that_loses_its_kinematics_stops_the_run_there(kind: str) -> Non
 
     config = RunConfig(plant="simplified", controller="computed-torque", controller_model=kind,
                        duration_s=0.2)  # fmt: skip
-    p = _prepare(0, config, None, DeltaParameters.paper(), _Cache())
+    cache = _Cache()
+    p = _prepare(0, config, None, DeltaParameters.paper(), cache)
+    _load(p, cache)
     broken = p.arrays.model.copy()
     broken[sp.LL_AT if kind == "paper" else cf.LL_AT] = 0.05
     p = replace(p, arrays=replace(p.arrays, model=broken))
@@ -329,6 +339,8 @@ def test_the_compiled_loop_is_its_plain_python_twin(monkeypatch: pytest.MonkeyPa
     ]  # fmt: skip
     cache = _Cache()
     cases = [_prepare(i, c, None, DeltaParameters.paper(), cache) for i, c in enumerate(configs)]
+    for p in cases:
+        _load(p, cache)
     for p in cases:
         (compiled,) = _run_chunk([p])
         with monkeypatch.context() as m:

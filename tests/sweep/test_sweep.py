@@ -318,7 +318,9 @@ def test_pool_writes_every_row_once_and_a_rerun_skips_them(pool_run: dict[str, A
     assert len(read_rows(out / "rows.jsonl")) == 12
     case = next(r for r in rows if r["status"] == "ok")
     res = replay_case(out, case["case_id"])
-    assert res.metrics.rmse_joint_deg == case["rmse_joint_deg"]
+    # the row's metrics were accumulated in the batch loop (sums in sample order), the
+    # replay's computed from its signals (numpy's pairwise means): equal to rounding
+    assert res.metrics.rmse_joint_deg == pytest.approx(case["rmse_joint_deg"], rel=1e-12)
 
 
 def free_port() -> int:
