@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from . import trajectory
+# _preflight first: it checks pin's version before anything uses pin (delta_pin.environment)
+from . import _preflight, trajectory  # noqa: F401
 from ._version import __version__
 from .dynamics import Encoder, Friction, FullPlant, Payload, Plant, SimplifiedPlant
 from .dynamics.comparison import ModelComparison, compare_models
@@ -16,6 +17,8 @@ from .errors import (
     DefaultCycleError,
     DeltaError,
     DeltaWarning,
+    IncompatibleEnvironmentError,
+    IncompatibleEnvironmentWarning,
     InvalidInputError,
     InvalidParameterError,
     InvalidValueError,
@@ -136,4 +139,6 @@ __all__ = [
     "SweepEngineError",
     "SweepFolderError",
     "SweepWriteError",
+    "IncompatibleEnvironmentError",
+    "IncompatibleEnvironmentWarning",
 ]

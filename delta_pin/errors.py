@@ -34,6 +34,8 @@ __all__ = [
     "ViewerError",
     "RunFileError",
     "OptionalDependencyError",
+    "IncompatibleEnvironmentError",
+    "IncompatibleEnvironmentWarning",
     "SweepSpecError",
     "SweepEngineError",
     "SweepWriteError",
@@ -456,6 +458,38 @@ class OptionalDependencyError(DeltaError, ImportError):
         self.package = package
         self.hint = hint or f"pip install {package}"
         super().__init__(f"{feature} needs the package '{package}': {self.hint}")
+
+
+class IncompatibleEnvironmentError(DeltaError, ImportError):
+    """The environment holds a dependency delta-pin cannot work with (raised when delta_pin
+    is imported: :mod:`delta_pin.environment`).
+
+    Attributes:
+        package: the distribution (``"pin"``).
+        version: its installed version.
+        valid: the versions delta-pin supports (``">=4.0"``).
+    """
+
+    def __init__(self, package: str, version: str, valid: str, message: str) -> None:
+        self.package = package
+        self.version = version
+        self.valid = valid
+        super().__init__(message)
+
+
+class IncompatibleEnvironmentWarning(DeltaWarning):
+    """A neighbour tool installed beside delta-pin is known to break with this environment's
+    pin (:data:`delta_pin.environment.KNOWN_BAD`); delta-pin itself works.
+
+    Attributes:
+        tool: the tool's distribution name.
+        version: its installed version.
+    """
+
+    def __init__(self, tool: str, version: str, message: str) -> None:
+        self.tool = tool
+        self.version = version
+        super().__init__(message)
 
 
 class SweepSpecError(DeltaError, ValueError):

@@ -42,6 +42,12 @@ SAMPLES: dict[str, Any] = {
     "OptionalDependencyError": lambda: errors.OptionalDependencyError(
         "mujoco", "the MuJoCo plant", "pip install mujoco"
     ),
+    "IncompatibleEnvironmentError": lambda: errors.IncompatibleEnvironmentError(
+        "pin", "3.8.0", ">=4.0", "delta-pin needs pin>=4.0, found pin 3.8.0"
+    ),
+    "IncompatibleEnvironmentWarning": lambda: errors.IncompatibleEnvironmentWarning(
+        "crocoddyl", "3.2.1", "crocoddyl 3.2.1 with pin 4.1.0 ..."
+    ),
     "SweepSpecError": lambda: errors.SweepSpecError("[grid]", "empty", 0, "spec.toml"),
     "SweepEngineError": lambda: errors.SweepEngineError("scheduler gone"),
     "SweepFolderError": lambda: errors.SweepFolderError("out", "not a row", "rows.jsonl", 3),
