@@ -33,10 +33,16 @@ import types
 from collections.abc import Callable
 from typing import Any
 
-import numba
-from numba.core import event
-
+from ..errors import OptionalDependencyError
 from ..progress import say
+
+try:
+    import numba
+    from numba.core import event
+except ImportError as _exc:  # numba is an extra (docs/install.md)
+    raise OptionalDependencyError(
+        "numba", "the compiled batch engine", "pip install 'delta-pin[batch]'"
+    ) from _exc
 from . import closed_form as cf
 from . import control, loop, simplified
 

@@ -15,6 +15,7 @@ from typing import Any
 
 from ..cli.options import natural
 from ..cli.options import path as path_option
+from ..progress import say
 
 __all__ = ["add_parser", "run"]
 
@@ -29,7 +30,8 @@ def add_parser(subparsers: argparse._SubParsersAction[Any]) -> Callable[[argpars
             "controller and its options, the plant, the scenario and payload, model errors, "
             "encoders, friction, the cycle's speed, the control rate and seeds; see "
             "examples/sweep-small.toml) and write one row per case as it finishes to "
-            "DIR/rows.jsonl, then DIR/results.parquet and DIR/manifest.json. Running it again "
+            "DIR/rows.jsonl, then DIR/results.parquet (with pyarrow: pip install "
+            "'delta-pin[parquet]') and DIR/manifest.json. Running it again "
             "into the same DIR skips the finished cases; DIR must be new, empty, or the folder "
             "of an earlier run of the same spec (anything else is refused, untouched). A file "
             "that cannot be written there (a full disk) stops the sweep with exit status 1 and "
@@ -99,9 +101,10 @@ def add_parser(subparsers: argparse._SubParsersAction[Any]) -> Callable[[argpars
 def run(args: argparse.Namespace) -> int:
     """Run (or with ``--dry-run`` estimate) the sweep that ``args`` describe."""
     from ..errors import InvalidParameterError
-    from .driver import check_workers, estimate, run_sweep
+    from .driver import BATCH_HINT, batch_available, check_workers, estimate, run_sweep
     from .engines import check_engine
     from .spec import limit_samples, load_spec
+    from .store import PARQUET_HINT, has_parquet
 
     check_workers(args.workers, name="--workers")
     if args.address is not None and args.engine != "dask":
@@ -113,6 +116,10 @@ def run(args: argparse.Namespace) -> int:
     if args.dry_run:
         print(estimate(spec, args.out, args.workers).summary())
         return 0
+    if not args.no_batch and not batch_available():
+        say(
+            f"no numba: every case runs on the single-case path ({BATCH_HINT} for the batch engine)"
+        )
     report = run_sweep(
         spec,
         args.out,
@@ -126,6 +133,8 @@ def run(args: argparse.Namespace) -> int:
     print(report.summary())
     for path in report.files.values():
         print(f"wrote {path}", file=sys.stdout)
+    if "table" not in report.files and not has_parquet():
+        say(f"results.parquet not written (no pyarrow: {PARQUET_HINT}); rows.jsonl holds the rows")
     return 0
 
 

@@ -26,7 +26,7 @@ from ..validation import file_path
 from .engines import Engine, check_engine, default_workers, make_engine
 from .planning import Case, Plan, canonical_json, plan_cases
 from .spec import SweepSpec, load_spec, parse_spec
-from .store import FORMAT, SweepStore, check_folder, done_rows
+from .store import FORMAT, TABLE, SweepStore, check_folder, done_rows, has_parquet
 from .worker import METRIC_COLUMNS, UNWRITTEN, Chunk, run_case, run_chunk
 
 __all__ = [
@@ -113,6 +113,17 @@ def as_spec(spec: SweepSpec | Mapping[str, Any] | str | Path) -> SweepSpec:
 
 def _now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+#: How to install the batch engine's compiler (numba, an extra: docs/install.md).
+BATCH_HINT = "pip install 'delta-pin[batch]'"
+
+
+def batch_available() -> bool:
+    """Whether the compiled batch engine can run here (numba is installed)."""
+    import importlib.util
+
+    return importlib.util.find_spec("numba") is not None
 
 
 #: Cases a worker's task holds on the batch engine (a chunk's signals are held at once).
@@ -228,6 +239,8 @@ def run_cases(
         }
         sessions = list(old.get("sessions", [])) + [session]
 
+        table_name = TABLE if has_parquet() else None  # pyarrow is an extra
+
         def manifest(status: str) -> None:
             store.write_manifest(
                 {
@@ -240,7 +253,7 @@ def run_cases(
                     "robot_time_s": plan.robot_time_s,
                     "cycles": plan.cycles,
                     **provenance(("dask", "distributed") if session["engine"] == "dask" else ()),
-                    "files": {"rows": "rows.jsonl", "table": "results.parquet", "runs": "runs/"},
+                    "files": {"rows": "rows.jsonl", "table": table_name, "runs": "runs/"},
                     "sessions": sessions,
                 }
             )
@@ -344,10 +357,11 @@ def run_cases(
             ) from engine_error
         counts = store.counts(plan.n_cases)
         files = {
-            "table": table,
+            "table": table,  # None without pyarrow (an extra), or when its write failed
             "rows": store.out / "rows.jsonl",
             "manifest": store.out / "manifest.json",
         }
+        files = {k: v for k, v in files.items() if v is not None}
     return SweepReport(
         Path(out), counts, ran, skipped, time.perf_counter() - t0, engine.describe(), files
     )
@@ -374,8 +388,9 @@ def run_sweep(
     cases. ``out`` is a new or empty folder, or the folder of an earlier run of the same
     spec (resumed); anything else is refused, and left as it was. With ``batch`` (the
     default) the workers run chunks of cases on the compiled batch engine where it covers
-    them (:mod:`delta_pin.batch`; each row's ``engine`` says which ran it); without, every
-    case runs on the single-case path. ``check_sample`` = k re-runs k of the batch's cases on
+    them (:mod:`delta_pin.batch`; each row's ``engine`` says which ran it); without, or
+    without numba (an extra: :func:`batch_available`), every case runs on the single-case
+    path. ``check_sample`` = k re-runs k of the batch's cases on
     the single-case path and records the largest difference in the manifest.
 
     Raises:
@@ -399,6 +414,7 @@ def run_sweep(
     file_path("out", out)
     plan = plan_cases(as_spec(spec))
     check_folder(out, plan.digest)  # before the engine starts
+    batch = batch and batch_available()
     eng = make_engine(engine, check_workers(workers, plan.n_cases), address)
     try:
         return run_cases(plan, out, eng, progress=progress, batch=batch, check_sample=check_sample)

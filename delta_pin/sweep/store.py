@@ -3,7 +3,9 @@
 * ``rows.jsonl``: one JSON object per finished case, appended and fsync'ed as it arrives (the
   record that survives a SIGKILL: a torn last line is dropped when the folder is reopened);
 * ``results.parquet``: every row once (the first of a case_id wins), sorted by
-  ``case_index``, rewritten atomically at the end of each session (pyarrow);
+  ``case_index``, rewritten atomically at the end of each session when pyarrow is installed
+  (``pip install 'delta-pin[parquet]'``; without it the sweep skips this copy, and
+  ``rows.jsonl`` holds the same rows);
 * ``manifest.json``: versions, the spec, the digest of its cases (``cases_sha256``), the
   counts and one entry per session; written before the first row;
 * ``runs/<case_id>.npz``: the saved runs when the spec asks for them;
@@ -37,7 +39,13 @@ from pathlib import Path
 from typing import IO, Any
 
 from ..bounded import Unreadable, open_regular, read_bounded
-from ..errors import SweepEngineError, SweepFolderError, SweepWriteError, shown
+from ..errors import (
+    OptionalDependencyError,
+    SweepEngineError,
+    SweepFolderError,
+    SweepWriteError,
+    shown,
+)
 from ..files import atomic_write, write_text_atomic
 from ..validation import file_path
 from .worker import METRIC_COLUMNS
@@ -51,6 +59,8 @@ __all__ = [
     "results_manifest",
     "rows_table",
     "load_results",
+    "has_parquet",
+    "PARQUET_HINT",
     "FORMAT",
     "MAX_MANIFEST_BYTES",
     "MAX_ROW_BYTES",
@@ -73,6 +83,27 @@ STATUSES = ("ok", "diverged", "error")
 # manifest whose write a kill cut (files.atomic_write names it so).
 _BEFORE_MANIFEST = re.compile(r"\.lock|\.manifest\.json\.\d+\.tmp")
 _VALID_OUT = "a new or empty folder, or the folder of an earlier run of this same spec"
+#: How to install the Parquet writer (pyarrow, an extra: docs/install.md).
+PARQUET_HINT = "pip install 'delta-pin[parquet]'"
+
+
+def has_parquet() -> bool:
+    """Whether pyarrow is installed (``results.parquet`` is written, :func:`load_results`
+    works)."""
+    import importlib.util
+
+    return importlib.util.find_spec("pyarrow") is not None
+
+
+def _pyarrow(feature: str) -> Any:
+    """The ``pyarrow`` module, or an :class:`OptionalDependencyError` naming ``feature``."""
+    try:
+        import pyarrow
+    except ImportError as exc:
+        raise OptionalDependencyError("pyarrow", feature, PARQUET_HINT) from exc
+    return pyarrow
+
+
 _VALID_ROW = (
     "one JSON object a line, with a string case_id, an integer case_index >= 0 and a status "
     f"in {list(STATUSES)}, as the sweep writes them (only a torn last line is dropped)"
@@ -267,8 +298,12 @@ def rows_table(rows: Iterable[Mapping[str, Any]]) -> Any:
     """A ``pyarrow.Table`` of rows: the fixed columns first, then the others (rest errors,
     knobs) in order of first appearance; a missing value is null. A column whose values
     have no common Arrow type (a controller option that is a number here and a string
-    there) is stored as JSON text."""
-    import pyarrow as pa
+    there) is stored as JSON text.
+
+    Raises:
+        OptionalDependencyError: pyarrow is not installed (:data:`PARQUET_HINT`).
+    """
+    pa = _pyarrow("a sweep's table (rows_table, load_results)")
 
     rows = _unique(rows)
     names = list(METRIC_COLUMNS)
@@ -314,6 +349,8 @@ def load_results(out: str | Path) -> Any:
     Raises:
         SweepFolderError: ``out`` is not a sweep folder (:func:`results_manifest`), or a row
             is malformed (naming its line).
+        OptionalDependencyError: pyarrow is not installed (:data:`PARQUET_HINT`; the rows
+            are in ``rows.jsonl``, one JSON object a line).
     """
     results_manifest(out)
     return rows_table(read_rows(Path(out) / ROWS))
@@ -429,8 +466,11 @@ class SweepStore:
             raise SweepWriteError(path, exc.errno, reason, row["case_id"], self.out) from exc
         self.done.setdefault(row["case_id"], row["status"])
 
-    def consolidate(self) -> Path:
-        """Rewrite ``results.parquet`` from the rows, atomically; returns its path."""
+    def consolidate(self) -> Path | None:
+        """Rewrite ``results.parquet`` from the rows, atomically; returns its path (``None``,
+        nothing written, without pyarrow: :func:`has_parquet`)."""
+        if not has_parquet():
+            return None
         import pyarrow.parquet as pq
 
         table = rows_table(read_rows(self.out / ROWS))
