@@ -1,19 +1,17 @@
 """MuJoCo with the loops: urdf/delta.xml (the six ball joints as ``<equality><connect>``),
 held at rest by the motor torques that delta_pin's closed-loop statics computes.
 
-Run from the repository root: python examples/mujoco_mjcf.py
+Run: python examples/mujoco_mjcf.py
 """
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
 import delta_pin
 
-MJCF = Path(__file__).resolve().parent.parent / "urdf" / "delta.xml"
+MJCF = delta_pin.model_files()["mjcf"]
 
 
 def main(duration: float = 0.5) -> dict[str, object]:

@@ -4,18 +4,18 @@ boundinertia=... fusestatic="false"/></mujoco>`` element lets MuJoCo accept its 
 links (universal-joint crosses, the platform's intermediate links); other readers ignore it.
 URDF cannot hold the rotor inertia, so MuJoCo's model has no armature either.
 
-Run from the repository root: python examples/mujoco_urdf.py
+Run: python examples/mujoco_urdf.py
 """
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import mujoco
 import numpy as np
 import pinocchio as pin
 
-URDF = Path(__file__).resolve().parent.parent / "urdf" / "delta.urdf"
+import delta_pin
+
+URDF = delta_pin.model_files()["urdf"]
 
 
 def main(samples: int = 20, seed: int = 0) -> dict[str, object]:

@@ -2,17 +2,17 @@
 (``<equality><connect>``) as point constraints, unnamed, and merges each body's joints into
 one composite joint (``Composite_<first joint>``).
 
-Run from the repository root: python examples/pinocchio_mjcf.py
+Run: python examples/pinocchio_mjcf.py
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pinocchio as pin
 
-MJCF = Path(__file__).resolve().parent.parent / "urdf" / "delta.xml"
+import delta_pin
+
+MJCF = delta_pin.model_files()["mjcf"]  # the package's copy of urdf/delta.xml
 
 
 def main() -> dict[str, object]:

@@ -1,23 +1,24 @@
-"""Plain Pinocchio from the shipped files, no delta_pin at run time: the URDF (the cut
-tree), the closures YAML (ball joints), the SRDF (rotor inertia, named configurations).
+"""Plain Pinocchio from the shipped files (delta_pin only finds them: ``model_files()``):
+the URDF (the cut tree), the closures YAML (ball joints), the SRDF (rotor inertia, named
+configurations).
 
-Run from the repository root: python examples/pinocchio_urdf.py
+Run: python examples/pinocchio_urdf.py
 """
 
 from __future__ import annotations
-
-from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import yaml
 
-FILES = Path(__file__).resolve().parent.parent / "urdf"
+import delta_pin
+
+FILES = delta_pin.model_files()  # the package's copies: urdf, yaml, srdf, mjcf
 
 
 def load() -> tuple[pin.Model, pin.StdVec_RigidConstraintModel, dict]:
-    model = pin.buildModelFromUrdf(str(FILES / "delta.urdf"))
-    spec = yaml.safe_load((FILES / "delta.yaml").read_text())
+    model = pin.buildModelFromUrdf(str(FILES["urdf"]))
+    spec = yaml.safe_load(FILES["yaml"].read_text())
     constraints = pin.StdVec_RigidConstraintModel()
     for (a, b), kind in zip(spec["closed_loop"], spec["type"], strict=True):
         assert kind == "3d"  # a ball joint: the two frames' origins coincide
@@ -30,8 +31,8 @@ def load() -> tuple[pin.Model, pin.StdVec_RigidConstraintModel, dict]:
         constraints.append(cm)
     # The rotor inertia as armature (it adds to model.armature: apply it once), and the
     # named closed configurations home, pick, place.
-    pin.loadRotorParameters(model, str(FILES / "delta.srdf"))
-    pin.loadReferenceConfigurations(model, str(FILES / "delta.srdf"))
+    pin.loadRotorParameters(model, str(FILES["srdf"]))
+    pin.loadReferenceConfigurations(model, str(FILES["srdf"]))
     return model, constraints, spec
 
 

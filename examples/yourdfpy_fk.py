@@ -1,29 +1,30 @@
 """yourdfpy: a second reader of the URDF (its own parser and forward kinematics of the cut
 tree), set to a closed configuration from the SRDF.
 
-Run from the repository root: python examples/yourdfpy_fk.py
+Run: python examples/yourdfpy_fk.py
 """
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from pathlib import Path
 
 import numpy as np
 import yourdfpy
 
-FILES = Path(__file__).resolve().parent.parent / "urdf"
+import delta_pin
+
+FILES = delta_pin.model_files()  # the package's copies: urdf, yaml, srdf, mjcf
 
 
 def named_configuration(name: str) -> dict[str, float]:
     """{joint: value} of a ``group_state`` of the SRDF."""
-    root = ET.parse(FILES / "delta.srdf").getroot()
+    root = ET.parse(FILES["srdf"]).getroot()
     (state,) = (s for s in root.iter("group_state") if s.get("name") == name)
     return {j.get("name", ""): float(j.get("value", "nan")) for j in state.iter("joint")}
 
 
 def main() -> dict[str, object]:
-    robot = yourdfpy.URDF.load(str(FILES / "delta.urdf"), load_meshes=False)
+    robot = yourdfpy.URDF.load(str(FILES["urdf"]), load_meshes=False)
     pick = named_configuration("pick")
     robot.update_cfg(pick)
     tips = {

@@ -3,7 +3,8 @@
     python studies/report.py NAME --results DIR [--results DIR ...] --out docs/studies
 
 NAME is one of the studies (speed, robustness, scenario2, border), each the spec
-``studies/NAME.toml`` run by ``delta-pin sweep studies/NAME.toml --out DIR``; several
+``delta_pin/specs/NAME.toml`` shipped with the package, run by ``delta-pin sweep --example
+NAME --out DIR``; several
 ``--results`` folders are merged (one row per case id). Writes ``OUT/NAME.md``,
 ``OUT/NAME_*.png`` and ``OUT/NAME.json`` (the numbers the README quotes).
 """

@@ -18,6 +18,16 @@ from delta_pin.robot.srdf import named_poses
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
+def test_the_examples_find_the_model_files_through_the_package() -> None:
+    """No recipe reaches for the checkout's urdf/ folder: each takes delta_pin.model_files(),
+    so it runs wherever the package is installed (README, The model)."""
+    for path in sorted(EXAMPLES.glob("*.py")):
+        text = path.read_text(encoding="utf-8")
+        assert "__file__" not in text and '/ "urdf"' not in text, path.name
+        if any(n in text for n in ("delta.urdf", "delta.xml", "delta.srdf", "delta.yaml")):
+            assert "model_files()" in text, path.name
+
+
 def _run(name: str, **kwargs: Any) -> dict[str, Any]:
     return runpy.run_path(str(EXAMPLES / f"{name}.py"))["main"](**kwargs)
 

@@ -1,5 +1,6 @@
-"""The studies never rot: every full spec under studies/ plans, each small sibling runs through
-the real ``delta-pin sweep`` and ``python studies/report.py``, and the report's own
+"""The studies never rot: every full spec shipped in delta_pin/specs/ plans, each small sibling
+runs through the real ``delta-pin sweep --example NAME-small`` and ``python
+studies/report.py``, and the report's own
 mathematics (the model gap, the predicted border) checks against independent facts."""
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from delta_pin.sweep import load_spec, plan_cases
+from delta_pin.sweep import example_spec, load_spec, plan_cases
 
 ROOT = Path(__file__).resolve().parent.parent
 STUDIES = ROOT / "studies"
@@ -42,12 +43,12 @@ def _given(spec_path: Path) -> set[str]:
 
 @pytest.mark.parametrize("name", NAMES)
 def test_full_spec_plans_and_its_sibling_varies_the_same_things(name: str) -> None:
-    full = plan_cases(load_spec(STUDIES / f"{name}.toml"))
+    full = plan_cases(load_spec(example_spec(name)))
     assert full.n_cases >= {"speed": 60, "robustness": 1000, "scenario2": 40, "border": 100}[name]
-    small = plan_cases(load_spec(STUDIES / f"{name}-small.toml"))
+    small = plan_cases(load_spec(example_spec(f"{name}-small")))
     assert small.n_cases <= 16 and small.robot_time_s <= 10.0
     # the sibling keeps the kinds of knob of its study (it may add speed_scale, duration_s)
-    missing = _given(STUDIES / f"{name}.toml") - _given(STUDIES / f"{name}-small.toml")
+    missing = _given(example_spec(name)) - _given(example_spec(f"{name}-small"))
     allowed = {"model_error.m_a", "model_error.m_fa", "model_error.I_act"}
     allowed |= {"encoder.velocity_noise_rad_s", "mass_model"}
     assert missing <= allowed, missing
@@ -57,8 +58,9 @@ def test_full_spec_plans_and_its_sibling_varies_the_same_things(name: str) -> No
 @pytest.mark.parametrize("name", NAMES)
 def test_small_sibling_runs_through_the_commands(name: str, tmp_path: Path) -> None:
     results, out = tmp_path / "results", tmp_path / "docs"
-    spec = str(STUDIES / f"{name}-small.toml")
-    _run("-m", "delta_pin", "sweep", spec, "--out", str(results), "--workers", "2", "--no-progress")
+    spec = str(example_spec(f"{name}-small"))
+    example = ["--example", f"{name}-small", "--workers", "2", "--no-progress"]
+    _run("-m", "delta_pin", "sweep", *example, "--out", str(results))
     _run(str(STUDIES / "report.py"), name, "--results", str(results), "--out", str(out))
     md = (out / f"{name}.md").read_text()
     n = plan_cases(load_spec(spec)).n_cases

@@ -18,6 +18,7 @@ from __future__ import annotations
 from ..sim.config import scaled_cycle
 from .driver import Estimate, SweepReport, estimate, run_cases, run_sweep
 from .engines import ENGINES, DaskEngine, LocalEngine, make_engine
+from .examples import example_names, example_spec
 from .knobs import KNOBS, Knob
 from .planning import Case, Plan, case_id, plan_cases
 from .replay import replay_case
@@ -52,5 +53,7 @@ __all__ = [
     "Estimate",
     "SweepReport",
     "load_results",
+    "example_names",
+    "example_spec",
     "replay_case",
 ]

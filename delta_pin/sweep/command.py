@@ -1,4 +1,5 @@
-"""``delta-pin sweep SPEC.toml --out DIR``: the command line of a sweep.
+"""``delta-pin sweep SPEC.toml --out DIR`` (or ``--example NAME``, a shipped spec): the
+command line of a sweep.
 
 :func:`add_parser` declares the sub-command on the ``delta-pin`` parser's sub-parsers and
 returns :func:`run`, which raises :class:`~delta_pin.errors.DeltaError` for bad input (the
@@ -16,6 +17,7 @@ from typing import Any
 from ..cli.options import natural
 from ..cli.options import path as path_option
 from ..progress import say
+from .examples import example_names, example_spec, examples_dir
 
 __all__ = ["add_parser", "run"]
 
@@ -28,8 +30,8 @@ def add_parser(subparsers: argparse._SubParsersAction[Any]) -> Callable[[argpars
         description=(
             "Run every case of a sweep spec (a grid and/or seeded random samples over the "
             "controller and its options, the plant, the scenario and payload, model errors, "
-            "encoders, friction, the cycle's speed, the control rate and seeds; see "
-            "examples/sweep-small.toml) and write one row per case as it finishes to "
+            "encoders, friction, the cycle's speed, the control rate and seeds) and write one "
+            "row per case as it finishes to "
             "DIR/rows.jsonl, then DIR/results.parquet (with pyarrow: pip install "
             "'delta-pin[parquet]') and DIR/manifest.json. Running it again "
             "into the same DIR skips the finished cases; DIR must be new, empty, or the folder "
@@ -40,7 +42,20 @@ def add_parser(subparsers: argparse._SubParsersAction[Any]) -> Callable[[argpars
             "the manifest: a stdout closed early (| head) gives 141 with the results complete."
         ),
     )
-    p.add_argument("spec", type=path_option, metavar="SPEC.toml", help="the sweep spec (TOML)")
+    names = example_names()
+    which = p.add_mutually_exclusive_group(required=True)
+    which.add_argument(
+        "spec", nargs="?", type=path_option, metavar="SPEC.toml", help="the sweep spec (TOML)"
+    )
+    which.add_argument(
+        "--example",
+        choices=names,
+        metavar="NAME",
+        help=f"a spec shipped with delta-pin instead of SPEC.toml: {', '.join(names)} ('small': "
+        "16 short cases, e.g. delta-pin sweep --example small --out results/sweep-small; the "
+        "others are the README's studies, each with a -small sibling). Their folder: "
+        f"{examples_dir()} (copy one to start your own)",
+    )
     p.add_argument(
         "--out", type=path_option, required=True, metavar="DIR", help="the results folder"
     )
@@ -110,7 +125,7 @@ def run(args: argparse.Namespace) -> int:
     if args.address is not None and args.engine != "dask":
         raise InvalidParameterError("--address", args.address, "needs --engine dask")
     address = check_engine(args.engine, args.address, "--address")
-    spec = load_spec(args.spec)
+    spec = load_spec(args.spec if args.example is None else example_spec(args.example))
     if args.samples is not None:
         spec = limit_samples(spec, _counts(args.samples))
     if args.dry_run:

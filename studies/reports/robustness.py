@@ -57,9 +57,9 @@ def report(rows: Sequence[Row], out: Path) -> dict[str, Any]:
         "The full plant in scenario 2 on the `random` payload schedule, each case a seeded "
         "draw (the same draws for every controller): payload mass, schedule, the model-based "
         "controllers' model errors, encoder resolution and noise, motor friction "
-        "(`studies/robustness.toml`). Statistics over the cases that did not diverge; the "
-        "worst end-of-rest error is the largest of the three rests' (mean |e_q| over the "
-        "last 50 ms of each rest).\n\n"
+        "(`delta-pin sweep --example robustness`). Statistics over the cases that did not "
+        "diverge; the worst end-of-rest error is the largest of the three rests' (mean |e_q| "
+        "over the last 50 ms of each rest).\n\n"
         + table(
             [
                 "controller",

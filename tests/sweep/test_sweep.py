@@ -27,6 +27,7 @@ from delta_pin.sweep import (
     VOLATILE_COLUMNS,
     Case,
     case_id,
+    example_spec,
     load_results,
     load_spec,
     parse_spec,
@@ -41,7 +42,7 @@ from delta_pin.sweep.command import add_parser
 from delta_pin.sweep.store import FORMAT, SweepStore, read_rows, rows_table
 
 ROOT = Path(__file__).resolve().parents[2]
-EXAMPLE = ROOT / "examples" / "sweep-small.toml"
+EXAMPLE = example_spec("small")
 
 #: 12 short cases; those limited to 0.5 N m cannot hold the arms against gravity and diverge,
 #: so both kinds of row are compared between the engines.
