@@ -5,9 +5,12 @@ Meshcat draws its grid at z = 0 and our base frame is at the top of the robot (t
 hangs at z < 0), so the root node is placed at ``robot.mount`` (the base 0.1 m above the
 workspace's lowest reach).
 
-Run: python examples/meshcat_viewer.py  (starts a Meshcat server and prints its address;
-open it in a browser). ``--offline`` records the commands instead of sending them, and
-checks the lowest point of the drawing against the grid.
+Run: python examples/meshcat_viewer.py  (starts a Meshcat server on 127.0.0.1, this machine
+only, and prints its address; open it in a browser). Meshcat's own server
+(``meshcat.Visualizer()``) listens on every network interface, so the example starts
+delta_pin's (``delta_pin.view.server``: the same bridge, bound to the given host) and
+points Pinocchio's visualizer at it. ``--offline`` records the commands instead of sending
+them, and checks the lowest point of the drawing against the grid.
 """
 
 from __future__ import annotations
@@ -21,6 +24,14 @@ import pinocchio as pin
 from pinocchio.visualize import MeshcatVisualizer
 
 import delta_pin
+from delta_pin.view.server import (
+    DEFAULT_HOST,
+    DEFAULT_WEB_PORT,
+    DEFAULT_ZMQ_PORT,
+    Server,
+    start_server,
+    stop_server,
+)
 
 
 class Recorder:
@@ -56,10 +67,17 @@ def lowest_point(robot: delta_pin.DeltaRobot, root: np.ndarray, q: np.ndarray) -
     return float(low)
 
 
-def show(offline: bool) -> dict[str, object]:
+def show(offline: bool, host: str = DEFAULT_HOST) -> dict[str, object]:
+    """Draw the robot at pick; online, on a server whose web page listens on ``host`` only
+    (returned as ``server``: stop it with ``stop_server``)."""
     robot = delta_pin.load()
     recorder = Recorder() if offline else None
-    viewer = meshcat.Visualizer(window=recorder) if offline else meshcat.Visualizer()
+    server: Server | None = None
+    if offline:
+        viewer = meshcat.Visualizer(window=recorder)
+    else:
+        server = start_server(host, DEFAULT_WEB_PORT, DEFAULT_ZMQ_PORT, 30.0, True)
+        viewer = meshcat.Visualizer(zmq_url=server.zmq_url)
     viz = MeshcatVisualizer(robot.model, robot.collision_model, robot.visual_model)
     viz.initViewer(viewer=viewer)
     viz.loadViewerModel()
@@ -67,9 +85,9 @@ def show(offline: bool) -> dict[str, object]:
     viz.viewer[viz.viewerRootNodeName].set_transform(root)
     q = robot.model.referenceConfigurations["pick"]
     viz.display(q)
-    if not offline:
-        print("Meshcat at", viewer.url())
     out: dict[str, object] = {"root": root}
+    if server is not None:
+        out.update(server=server, url=viewer.url())
     if recorder is not None:
         sent = [c for c in recorder.commands if type(c).__name__ == "SetTransform"]
         node = f"/meshcat/{viz.viewerRootNodeName}"
@@ -88,7 +106,13 @@ if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--offline", action="store_true", help="record instead of serving")
     args = parser.parse_args()
-    for key, value in show(args.offline).items():
-        print(f"{key}: {value}")
-    if not args.offline:
-        input("press Enter to quit")
+    shown = show(args.offline)
+    for key, value in shown.items():
+        if key != "server":
+            print(f"{key}: {value}")
+    running = shown.get("server")
+    if isinstance(running, Server):
+        try:
+            input(f"Meshcat at {shown['url']}: press Enter to quit")
+        finally:
+            stop_server(running)

@@ -63,6 +63,23 @@ def test_meshcat_visualizer_shows_the_robot_above_the_grid() -> None:
     assert module["lowest_point"](robot, np.eye(4), robot.q0) < -0.5
 
 
+@pytest.mark.filterwarnings("ignore:zmq.eventloop.ioloop is deprecated:DeprecationWarning")
+def test_meshcat_example_serves_this_machine_only() -> None:
+    """Online, the example's page listens on 127.0.0.1 (Meshcat's own server would take
+    every interface) and Pinocchio's visualizer drew into it."""
+    from delta_pin.view.server import Server, stop_server
+
+    module = runpy.run_path(str(EXAMPLES / "meshcat_viewer.py"))
+    out = module["show"](offline=False)
+    server = out["server"]
+    assert isinstance(server, Server)
+    try:
+        assert str(out["url"]).startswith("http://127.0.0.1:"), out["url"]
+        assert server.web_url == out["url"] and server.dead() is None
+    finally:
+        stop_server(server)
+
+
 def test_pink_closed_loop_inverse_kinematics() -> None:
     pytest.importorskip("pink")
     pytest.importorskip("daqp")

@@ -43,6 +43,7 @@ from ..typing import Array
 from ..validation import file_stem, positive, positive_int, positive_or_none
 from .building import build_run
 from .config import RunConfig
+from .parts import check_parts
 from .plan import check_control_dt, plant_substeps, run_periods
 from .recorder import Recorder
 from .results import DEFAULT_CONFIG_EVERY, RunResult, run_name
@@ -135,7 +136,9 @@ def run_closed_loop(
         A :class:`RunResult`.
 
     Raises:
-        InvalidParameterError: a bad period, ``record_every``, ``config_every`` or
+        InvalidParameterError: a ``plant`` or ``controller`` that is not one (a name, a
+            class, the two swapped: :func:`~delta_pin.sim.parts.check_parts`), a bad period,
+            ``record_every``, ``config_every`` or
             ``max_error``, ``plant.dt`` not dividing ``control_dt``, or a control period
             that does not resolve the trajectory (:func:`~delta_pin.sim.plan.check_control_dt`:
             every segment, and the run, at least ten periods).
@@ -146,6 +149,7 @@ def run_closed_loop(
             tracking error above ``max_error``, or the plant's own check); its
             ``partial`` holds the :class:`RunResult` up to that time.
     """
+    check_parts(plant, controller)
     sc = get_scenario(scenario)
     if not isinstance(trajectory, CartesianTrajectory):
         raise InvalidParameterError("trajectory", trajectory, "a CartesianTrajectory")
