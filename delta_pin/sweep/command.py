@@ -129,7 +129,7 @@ def run(args: argparse.Namespace) -> int:
     if args.samples is not None:
         spec = limit_samples(spec, _counts(args.samples))
     if args.dry_run:
-        print(estimate(spec, args.out, args.workers).summary())
+        print(estimate(spec, args.out, args.workers, batch=not args.no_batch).summary())
         return 0
     if not args.no_batch and not batch_available():
         say(

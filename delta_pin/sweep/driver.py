@@ -10,7 +10,6 @@ from __future__ import annotations
 import itertools
 import os
 import socket
-import sys
 import time
 from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
@@ -26,7 +25,7 @@ from ..validation import file_path
 from .engines import Engine, check_engine, default_workers, make_engine
 from .planning import Case, Plan, canonical_json, plan_cases
 from .spec import SweepSpec, load_spec, parse_spec
-from .store import FORMAT, TABLE, SweepStore, check_folder, done_rows, has_parquet
+from .store import FORMAT, TABLE, SweepStore, check_folder, has_parquet
 from .worker import METRIC_COLUMNS, UNWRITTEN, Chunk, run_case, run_chunk
 
 __all__ = [
@@ -422,117 +421,4 @@ def run_sweep(
         eng.close()
 
 
-# --------------------------------------------------------------------------------------
-# --dry-run
-
-
-@dataclass
-class Estimate:
-    """``--dry-run``: the count, the robot time, and the wall time on ``workers`` from a probe
-    of each (plant, integrator) on this machine."""
-
-    n_cases: int
-    done: int
-    robot_time_s: float
-    workers: int
-    wall_s: float
-    probe: dict[str, dict[str, float]]
-    worker_start_s: float = 0.0
-
-    def summary(self) -> str:
-        todo = self.n_cases - self.done
-        lines = [
-            f"{self.n_cases} cases ({self.done} already done, {todo} to run), "
-            f"{self.robot_time_s:.1f} s of robot time",
-            f"estimated wall time {_duration(self.wall_s)} on {self.workers} workers "
-            "(a probe of each plant and controller on this machine, scaled by robot time / "
-            f"plant step, plus {self.worker_start_s:.1f} s for a worker to start)",
-        ]
-        for key, p in self.probe.items():
-            lines.append(
-                f"  {key}: {p['cases']:.0f} cases, {p['per_step_us']:.0f} us a plant step, "
-                f"{p['setup_s']:.2f} s set-up a case"
-            )
-        return "\n".join(lines)
-
-
-def _duration(s: float) -> str:
-    if s < 120:
-        return f"{s:.0f} s"
-    if s < 7200:
-        return f"{s / 60:.1f} min"
-    return f"{s / 3600:.1f} h"
-
-
-def estimate(
-    spec: SweepSpec | Mapping[str, Any] | str | Path,
-    out: str | Path | None = None,
-    workers: int | None = None,
-) -> Estimate:
-    """Count the cases (and those already done in ``out``) and estimate the wall time on
-    ``workers``: the first case of each (plant, integrator, controller) runs for 0.1 and 0.3 s
-    of robot time in this process (the difference gives the cost of a plant step, the rest the
-    set-up of a case), and one fresh interpreter times a worker's start. ``out`` is checked
-    as :func:`run_sweep` checks it (the same errors), without writing anything.
-
-    Raises:
-        InvalidParameterError, SweepSpecError, SweepFolderError: as for :func:`run_sweep`.
-    """
-    check_workers(workers)
-    if out is not None:
-        file_path("out", out)
-    plan = plan_cases(as_spec(spec))
-    done = 0
-    if out is not None and check_folder(out, plan.digest) is not None:
-        done = len(done_rows(out, plan.ids))
-    first: dict[tuple[str, str, str], Case] = {}
-    for case in plan.cases():
-        c = case.config
-        first.setdefault((c["plant"], c["integrator"], c["controller"]), case)
-        if len(first) == len(plan.groups):
-            break
-    total = 0.0
-    probe: dict[str, dict[str, float]] = {}
-    for key, case in first.items():
-        short, long_ = (_probe(case, d) for d in (0.1, 0.3))
-        steps = (long_[1] - short[1]) or 1
-        per_step = max(0.0, (long_[0] - short[0]) / steps)
-        setup = max(0.0, short[0] - per_step * short[1])
-        g = plan.groups[key]
-        total += g["cases"] * setup + g["steps"] * per_step
-        probe["/".join(key)] = {
-            "cases": g["cases"],
-            "per_step_us": per_step * 1e6,
-            "setup_s": setup,
-        }
-    n = check_workers(workers, plan.n_cases - done)
-    todo_share = (plan.n_cases - done) / plan.n_cases if plan.n_cases else 0.0
-    start = _worker_start() if done < plan.n_cases else 0.0
-    wall = total * todo_share / n + start
-    return Estimate(plan.n_cases, done, plan.robot_time_s, n, wall, probe, start)
-
-
-def _worker_start() -> float:
-    """Seconds for a fresh interpreter to import what a worker needs."""
-    import subprocess
-
-    t0 = time.perf_counter()
-    subprocess.run(
-        [sys.executable, "-c", "import controllers, delta_pin.sweep.worker"],
-        check=False,
-        capture_output=True,
-        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])},
-    )
-    return time.perf_counter() - t0
-
-
-def _probe(case: Case, duration: float) -> tuple[float, int]:
-    """(wall [s], plant steps) of ``case`` cut to ``duration`` of robot time."""
-    from .planning import plant_dt
-
-    cfg = dict(case.config)
-    cfg["duration_s"] = duration
-    cfg["max_error_rad"] = 1e9  # a probe measures the cost, not the tracking
-    t0 = time.perf_counter()
-    run_case(Case(case.index, case.case_id, cfg, case.cycle))
-    return time.perf_counter() - t0, round(duration / plant_dt(cfg))
+from .estimate import Estimate, estimate  # noqa: E402  (the dry run's home; it imports us)
