@@ -3,10 +3,15 @@
 from __future__ import annotations
 
 import argparse
+from typing import TYPE_CHECKING
 
+from ..progress import say
 from ..validation import output_file
 from .options import Parser, Runner, count, port, positive_number
 from .options import path as path_option
+
+if TYPE_CHECKING:
+    from ..view import DeltaViewer
 
 __all__ = ["add_play"]
 
@@ -16,9 +21,12 @@ def add_play(sub: argparse._SubParsersAction[Parser]) -> Runner:
         "play",
         help="replay a saved run (.npz from reproduce or simulate --out) live in Meshcat",
         description=(
-            "Start a Meshcat server on loopback, print its address, wait for a browser to "
-            "connect, then replay the run's motion (robot, payload, desired and actual paths) "
-            "at --speed times real time. Ctrl-C stops it; the server never outlives the command."
+            "Start a Meshcat server on loopback, print its address on stderr, wait for a "
+            "browser to connect, then replay the run's motion (robot, payload, desired and "
+            "actual paths) at --speed times real time. After the playback the page stays "
+            "served (a tab opened late still shows the last pose) until Ctrl-C, which ends the "
+            "command normally (exit 0); --exit ends it when the playback does. The server "
+            "never outlives the command."
         ),
     )
     p.add_argument(
@@ -33,10 +41,27 @@ def add_play(sub: argparse._SubParsersAction[Parser]) -> Runner:
     p.add_argument("--no-wait", action="store_true", help="play without waiting for a browser")
     p.add_argument("--repeat", type=count, default=1, help="play it this many times")
     p.add_argument(
+        "--exit",
+        action="store_true",
+        help="exit when the playback ends (default: keep the page served until Ctrl-C)",
+    )
+    p.add_argument(
         "--html", type=path_option, default=None, metavar="FILE",
         help="instead of playing, write the run as a self-contained HTML animation",
     )  # fmt: skip
     return _run_play
+
+
+def _say_url(url: str, state: str) -> None:
+    say(f"Meshcat: {url} ({state}; Ctrl-C to stop)")
+
+
+def _keep(viewer: DeltaViewer) -> None:
+    """After the playback: say so on stderr, then serve the page until Ctrl-C."""
+    from ..view.export import hold
+
+    say(f"playback done; {viewer.url} stays served until Ctrl-C (--exit: stop after playing)")
+    hold(viewer)
 
 
 def _run_play(args: argparse.Namespace) -> int:
@@ -46,6 +71,7 @@ def _run_play(args: argparse.Namespace) -> int:
         output_file("--html", args.html)
         print(export_file(args.result, args.html))
         return 0
+    state = "playing" if args.no_wait else "waiting for a browser"
     play_file(
         args.result,
         speed=args.speed,
@@ -54,14 +80,7 @@ def _run_play(args: argparse.Namespace) -> int:
         open=args.open,
         wait_for_browser=0.0 if args.no_wait else None,
         repeat=args.repeat,
-        on_ready=lambda url: print(
-            f"Meshcat: {url} "
-            + (
-                "(playing; Ctrl-C to stop)"
-                if args.no_wait
-                else "(waiting for a browser; Ctrl-C to stop)"
-            ),
-            flush=True,
-        ),
+        on_ready=lambda url: _say_url(url, state),
+        on_done=None if args.exit else _keep,
     )
     return 0

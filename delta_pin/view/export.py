@@ -23,7 +23,7 @@ from .scene import Scene
 from .server import DEFAULT_HOST
 from .window import OfflineWindow
 
-__all__ = ["scene_html", "export_html", "export_file", "play_file"]
+__all__ = ["scene_html", "export_html", "export_file", "play_file", "hold"]
 
 
 def _offline_scene(model: DeltaModel) -> Scene:
@@ -183,6 +183,7 @@ def play_file(
     repeat: int = 1,
     on_ready: Callable[[str], None] | None = None,
     max_bytes: int = MAX_BYTES,
+    on_done: Callable[[DeltaViewer], None] | None = None,
 ) -> int:
     """Replay a saved run (``.npz``, read by :meth:`RunRecord.load` with ``max_bytes``) live
     in Meshcat (:meth:`DeltaViewer.stream`).
@@ -190,8 +191,10 @@ def play_file(
     Uses ``viewer`` if given (left open), else starts one (closed on return, also
     on Ctrl-C). ``on_ready(url)`` is called once the page can be opened.
     ``wait_for_browser``: seconds to wait for a browser before playing (None:
-    forever; 0: do not wait). ``repeat``: times to play it. Returns the frames shown.
-    The file and the options are checked before a server is started.
+    forever; 0: do not wait). ``repeat``: times to play it. ``on_done(viewer)`` is called
+    after the playback, the page still served (e.g. :func:`hold`, to keep it until Ctrl-C).
+    Returns the frames shown. The file and the options are checked before a server is
+    started.
     """
     repeat = positive_int("repeat", repeat)
     speed = positive("speed", speed)
@@ -202,6 +205,8 @@ def play_file(
     )
     if on_ready is not None and not callable(on_ready):
         raise InvalidParameterError("on_ready", on_ready, "a function of the page's URL, or None")
+    if on_done is not None and not callable(on_done):
+        raise InvalidParameterError("on_done", on_done, "a function of the viewer, or None")
     if viewer is not None and not isinstance(viewer, DeltaViewer):
         raise InvalidParameterError("viewer", viewer, "a DeltaViewer, or None to start one")
     own = viewer is None
@@ -224,7 +229,30 @@ def play_file(
                 payload=rec.payload,
                 payload_mass=rec.payload_mass,
             )
+        if on_done is not None:
+            on_done(v)
         return shown
     finally:
         if own:
             v.close()
+
+
+def hold(viewer: DeltaViewer, poll: float = 0.2) -> None:
+    """Keep ``viewer``'s page served until Ctrl-C (returns normally then) or until its server
+    stops (:class:`~delta_pin.errors.ViewerError`); SIGTERM (:class:`~delta_pin.files.Terminated`)
+    propagates. ``poll`` [s]: interval between checks of the server."""
+    import time
+
+    from ..errors import ViewerError
+    from ..files import Terminated
+
+    poll = positive("poll", poll, "s")
+    proc = viewer.server_process
+    try:
+        while proc is None or proc.poll() is None:
+            time.sleep(poll)
+    except Terminated:
+        raise
+    except KeyboardInterrupt:
+        return
+    raise ViewerError(f"the meshcat server stopped (exit code {proc.returncode})")
