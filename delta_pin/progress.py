@@ -145,6 +145,15 @@ class ProgressBar:
         self.advance(total - self._parts.get(name, 0))
         self._parts[name] = total
 
+    def stage(self, text: str) -> None:
+        """Show ``text`` as the bar's description, redrawn at once: a stage that the counted
+        items do not measure (e.g. "figures and playbacks 3/14" after the runs)."""
+        if not self.enabled:
+            return
+        bar = self._ensure(None)
+        bar.set_description_str(text, refresh=True)
+        self._check()
+
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()

@@ -17,7 +17,7 @@ from .parallel import Diverged
 from .running import run_case
 from .tables import Key
 
-__all__ = ["RunDone", "run_job", "figure_job", "FIGURE_NUMBERS"]
+__all__ = ["RunDone", "run_job", "html_job", "figure_job", "FIGURE_NUMBERS"]
 
 #: The paper's figure numbers of the errors and torques, per scenario.
 FIGURE_NUMBERS: dict[int, tuple[int, int]] = {1: (6, 7), 2: (8, 9)}
@@ -52,11 +52,11 @@ def run_job(
     params: DeltaParameters | None,
     options: Mapping[str, Any] | None,
     runs_dir: Path,
-    html: bool,
     progress: Callable[[int, int], None] | None = None,
 ) -> RunDone:
     """Run the case ``key`` = (plant, scenario, controller) and write its files into
-    ``runs_dir``; a divergence comes back as a :class:`Diverged` (nothing written)."""
+    ``runs_dir`` (the playback is :func:`html_job`'s); a divergence comes back as a
+    :class:`Diverged` (nothing written)."""
     p, s, c = key
     name = run_name(p, s, c)
     t0 = time.perf_counter()
@@ -68,9 +68,14 @@ def run_job(
     except SimulationDivergedError as exc:
         return key, Diverged(exc), [], time.perf_counter() - t0
     files = list(res.save(runs_dir).values())
-    if html:
-        files.append(_export_html(res, runs_dir / f"{name}.html"))
     return key, res, files, time.perf_counter() - t0
+
+
+def html_job(res: RunResult, path: Path) -> tuple[Path, float]:
+    """Write the run's playback (a self-contained Meshcat animation) at ``path``; returns
+    the path and the wall time [s]."""
+    t0 = time.perf_counter()
+    return _export_html(res, path), time.perf_counter() - t0
 
 
 def figure_job(kind: str, path: Path, data: Any) -> tuple[Path, float]:

@@ -26,7 +26,7 @@ import os
 import platform as _platform
 import sys
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import Future, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -48,7 +48,7 @@ from ..trajectory.cycle import CartesianTrajectory, SampledReference, default_cy
 from ..validation import choices
 from .checks import Check
 from .data import PAPER_TABLES, paper_row_dict
-from .jobs import RunDone, figure_job, group_figures, run_job
+from .jobs import RunDone, figure_job, group_figures, html_job, run_job
 from .parallel import job_pool, raise_if_diverged, resolve_workers
 from .report import report
 from .tables import Key
@@ -205,6 +205,7 @@ def reproduce(
             "wall_time_s": {
                 "total": wall,
                 "figures": done.figure_time,
+                "playbacks": done.playback_time,
                 "runs": done.run_times,
             },
         }
@@ -213,7 +214,8 @@ def reproduce(
     text_parts.append(
         f"Wrote {len(files)} files to {out}. Total wall time {wall:.1f} s on {n_workers} "
         f"worker{'s' if n_workers > 1 else ''} (runs {sum(done.run_times.values()):.1f} s, "
-        f"figures {done.figure_time:.1f} s, summed over the jobs).\n"
+        f"figures {done.figure_time:.1f} s, playbacks {done.playback_time:.1f} s, summed over "
+        "the jobs).\n"
     )
     text = "\n".join(text_parts)
     print(text, file=stream, end="")
@@ -226,6 +228,7 @@ class _Done:
     files: list[Path]
     run_times: dict[str, float]
     figure_time: float
+    playback_time: float = 0.0
 
 
 def _run_all(
@@ -242,9 +245,11 @@ def _run_all(
     workers: int,
     progress: bool,
 ) -> _Done:
-    """Every run and figure on ``workers`` processes, their files in ``stage``. The runs are
-    submitted first (the full plant's, the longest, before the others); a plant and
-    scenario's figures as soon as its runs are back."""
+    """Every run, figure and playback on ``workers`` processes, their files in ``stage``. The
+    runs are submitted first (the full plant's, the longest, before the others); a plant and
+    scenario's figures, and each run's playback, as soon as its runs are back (with one
+    worker, after the last run). The bar counts the runs' steps, then shows the stage
+    "figures and playbacks k/N" until the last file is written."""
     runs_dir = stage / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     bar = ProgressBar("step", len(cases) * len(ref), enabled=progress, unit_scale=True)
@@ -253,7 +258,9 @@ def _run_all(
     results: dict[Key, RunResult] = {}
     files: list[Path] = []
     run_times: dict[str, float] = {}
-    figure_time = 0.0
+    groups = {k[:2] for k in cases}
+    n_outputs = (2 + 2 * len(groups) if figures else 0) + (len(cases) if html else 0)
+    times = {"figure": 0.0, "playback": 0.0}
     try:
         with job_pool(workers) as pool:
             runs: list[Future[RunDone]] = []
@@ -270,18 +277,24 @@ def _run_all(
                         params,
                         opts.get(key[2]),
                         runs_dir,
-                        html,
                         bar.part(name) if serial else None,
                     )  # fmt: skip
                 )
                 if serial:
                     bar.finish_part(name, len(ref))
-            figs: list[Future[tuple[Path, float]]] = []
+            outputs: dict[Future[tuple[Path, float]], str] = {}
+            later: list[tuple[str, Callable[..., tuple[Path, float]], tuple[Any, ...]]] = []
+
+            def output(kind: str, fn: Callable[..., tuple[Path, float]], *args: Any) -> None:
+                """Submit a file's job now, or (one worker) after the runs."""
+                if serial:
+                    later.append((kind, fn, args))
+                else:
+                    outputs[pool.submit(fn, *args)] = kind
+
             if figures:
-                figs.append(
-                    pool.submit(figure_job, "trajectory", stage / "fig4_trajectory.png", traj)
-                )
-                figs.append(pool.submit(figure_job, "path3d", stage / "fig5_3d.png", traj))
+                output("figure", figure_job, "trajectory", stage / "fig4_trajectory.png", traj)
+                output("figure", figure_job, "path3d", stage / "fig5_3d.png", traj)
             for fut in as_completed(runs):
                 key, res, written, seconds = fut.result()
                 results[key] = raise_if_diverged(res)
@@ -289,18 +302,33 @@ def _run_all(
                 run_times[run_name(*key)] = seconds
                 if not serial:
                     bar.finish_part(run_name(*key), len(ref))
+                if html:
+                    output("playback", html_job, res, runs_dir / f"{run_name(*key)}.html")
                 p, s, _ = key
                 if figures and all(k in results for k in cases if k[:2] == (p, s)):
                     group = {c: results[(p, s, c)] for pp, ss, c in cases if (pp, ss) == (p, s)}
                     for kind, path in group_figures(stage, p, s):
-                        figs.append(pool.submit(figure_job, kind, path, group))
-            for fig in figs:
-                path, seconds = fig.result()
+                        output("figure", figure_job, kind, path, group)
+            written_files = 0
+
+            def show() -> None:
+                if n_outputs:
+                    bar.stage(f"figures and playbacks {written_files}/{n_outputs}")
+
+            show()
+            for kind, fn, args in later:  # one worker: each job runs as it is submitted
+                outputs[pool.submit(fn, *args)] = kind
+                written_files += 1
+                show()
+            for out_fut in as_completed(outputs):
+                path, seconds = out_fut.result()
                 files.append(path)
-                figure_time += seconds
+                times[outputs[out_fut]] += seconds
+                if not serial:
+                    written_files += 1
+                    show()
     finally:
         bar.close()
     results = {k: results[k] for k in cases}  # the order of the cases, whatever the finish
-    return _Done(
-        results, files, {run_name(*k): run_times[run_name(*k)] for k in cases}, figure_time
-    )
+    ordered_times = {run_name(*k): run_times[run_name(*k)] for k in cases}
+    return _Done(results, files, ordered_times, times["figure"], times["playback"])
