@@ -16,7 +16,8 @@ pyarrow, tqdm and Dask are imported only when used.
 from __future__ import annotations
 
 from ..sim.config import scaled_cycle
-from .driver import Estimate, SweepReport, estimate, run_cases, run_sweep
+from .driver import SweepReport, run_cases, run_sweep
+from .dryrun import Estimate, estimate
 from .engines import ENGINES, DaskEngine, LocalEngine, make_engine
 from .examples import example_names, example_spec
 from .knobs import KNOBS, Knob

@@ -116,7 +116,8 @@ def add_parser(subparsers: argparse._SubParsersAction[Any]) -> Callable[[argpars
 def run(args: argparse.Namespace) -> int:
     """Run (or with ``--dry-run`` estimate) the sweep that ``args`` describe."""
     from ..errors import InvalidParameterError
-    from .driver import BATCH_HINT, batch_available, check_workers, estimate, run_sweep
+    from .driver import BATCH_HINT, batch_available, check_workers, run_sweep
+    from .dryrun import estimate
     from .engines import check_engine
     from .spec import limit_samples, load_spec
     from .store import PARQUET_HINT, has_parquet

@@ -30,10 +30,8 @@ from .worker import METRIC_COLUMNS, UNWRITTEN, Chunk, run_case, run_chunk
 
 __all__ = [
     "SweepReport",
-    "Estimate",
     "run_sweep",
     "run_cases",
-    "estimate",
     "as_spec",
     "max_workers",
     "check_workers",
@@ -419,6 +417,3 @@ def run_sweep(
         return run_cases(plan, out, eng, progress=progress, batch=batch, check_sample=check_sample)
     finally:
         eng.close()
-
-
-from .estimate import Estimate, estimate  # noqa: E402  (the dry run's home; it imports us)

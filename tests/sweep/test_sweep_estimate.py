@@ -1,4 +1,4 @@
-"""``--dry-run`` (delta_pin.sweep.estimate): it counts only the cases a resume would run and
+"""``--dry-run`` (delta_pin.sweep.dryrun): it counts only the cases a resume would run and
 estimates each on the engine that will run it (the batch engine where it covers the case)."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from delta_pin.sweep import driver, estimate, plan_cases, run_sweep
+from delta_pin.sweep import dryrun, estimate, plan_cases, run_sweep
 from delta_pin.sweep.driver import as_spec
 from delta_pin.sweep.store import read_rows
 
@@ -47,7 +47,7 @@ def test_each_case_is_estimated_on_the_engine_that_will_run_it(
     assert engines == {("pd", "batch"), ("pid", "batch"), ("pd-gravity", "single")}
     single = {k.split("/")[3] for k in estimate(SPEC, workers=1, batch=False).probe}
     assert single == {"single"}
-    monkeypatch.setattr(driver, "batch_available", lambda: False)
+    monkeypatch.setattr(dryrun, "batch_available", lambda: False)
     assert {k.split("/")[3] for k in estimate(SPEC, workers=1).probe} == {"single"}
 
 

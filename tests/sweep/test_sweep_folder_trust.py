@@ -557,7 +557,8 @@ def test_the_folder_argument_of_every_sweep_function_is_checked(out: object) -> 
     folder to count in)."""
     from delta_pin.errors import InvalidParameterError
     from delta_pin.sweep import parse_spec, plan_cases
-    from delta_pin.sweep.driver import estimate, run_cases
+    from delta_pin.sweep.driver import run_cases
+    from delta_pin.sweep.dryrun import estimate
     from delta_pin.sweep.store import load_results
 
     plan = plan_cases(parse_spec({}))

@@ -29,6 +29,7 @@ from typing import Any
 
 from ..errors import SweepEngineError
 from ..validation import file_path
+from .driver import as_spec, batch_available, check_workers
 from .planning import Case, plan_cases, plant_dt, robot_time
 from .spec import SweepSpec
 from .store import check_folder, done_rows, has_parquet
@@ -124,7 +125,6 @@ def estimate(
         InvalidParameterError, SweepSpecError, SweepFolderError: as for :func:`run_sweep`.
         SweepEngineError: the measuring interpreter failed.
     """
-    from .driver import as_spec, batch_available, check_workers
 
     check_workers(workers)
     if out is not None:
@@ -177,7 +177,7 @@ import json, pickle, sys, time
 launched = float(sys.argv[2])
 t0 = time.perf_counter()
 import controllers
-from delta_pin.sweep.estimate import measure_in_worker
+from delta_pin.sweep.dryrun import measure_in_worker
 imports = time.perf_counter() - t0
 with open(sys.argv[1], "rb") as fh:
     cases = pickle.load(fh)
