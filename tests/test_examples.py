@@ -18,6 +18,16 @@ from delta_pin.robot.srdf import named_poses
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
+def test_the_examples_find_the_model_files_through_the_package() -> None:
+    """No recipe reaches for the checkout's urdf/ folder: each takes delta_pin.model_files(),
+    so it runs wherever the package is installed (README, The model)."""
+    for path in sorted(EXAMPLES.glob("*.py")):
+        text = path.read_text(encoding="utf-8")
+        assert "__file__" not in text and '/ "urdf"' not in text, path.name
+        if any(n in text for n in ("delta.urdf", "delta.xml", "delta.srdf", "delta.yaml")):
+            assert "model_files()" in text, path.name
+
+
 def _run(name: str, **kwargs: Any) -> dict[str, Any]:
     return runpy.run_path(str(EXAMPLES / f"{name}.py"))["main"](**kwargs)
 
@@ -51,6 +61,23 @@ def test_meshcat_visualizer_shows_the_robot_above_the_grid() -> None:
     np.testing.assert_array_equal(out["root_sent"], robot.mount.homogeneous)
     assert 0.0 < out["lowest_point_above_grid"] < FLOOR_CLEARANCE
     assert module["lowest_point"](robot, np.eye(4), robot.q0) < -0.5
+
+
+@pytest.mark.filterwarnings("ignore:zmq.eventloop.ioloop is deprecated:DeprecationWarning")
+def test_meshcat_example_serves_this_machine_only() -> None:
+    """Online, the example's page listens on 127.0.0.1 (Meshcat's own server would take
+    every interface) and Pinocchio's visualizer drew into it."""
+    from delta_pin.view.server import Server, stop_server
+
+    module = runpy.run_path(str(EXAMPLES / "meshcat_viewer.py"))
+    out = module["show"](offline=False)
+    server = out["server"]
+    assert isinstance(server, Server)
+    try:
+        assert str(out["url"]).startswith("http://127.0.0.1:"), out["url"]
+        assert server.web_url == out["url"] and server.dead() is None
+    finally:
+        stop_server(server)
 
 
 def test_pink_closed_loop_inverse_kinematics() -> None:

@@ -27,6 +27,7 @@ from delta_pin.sweep import (
     VOLATILE_COLUMNS,
     Case,
     case_id,
+    example_spec,
     load_results,
     load_spec,
     parse_spec,
@@ -41,7 +42,7 @@ from delta_pin.sweep.command import add_parser
 from delta_pin.sweep.store import FORMAT, SweepStore, read_rows, rows_table
 
 ROOT = Path(__file__).resolve().parents[2]
-EXAMPLE = ROOT / "examples" / "sweep-small.toml"
+EXAMPLE = example_spec("small")
 
 #: 12 short cases; those limited to 0.5 N m cannot hold the arms against gravity and diverge,
 #: so both kinds of row are compared between the engines.
@@ -489,7 +490,7 @@ def test_the_command_dry_run_and_its_errors(
     assert runner(args) == 0
     text = capsys.readouterr().out
     assert text.startswith("12 cases (0 already done, 12 to run)")
-    assert re.search(r"estimated wall time \d+ s on 2 workers", text)
+    assert re.search(r"estimated wall time \d+(\.\d)? s on 2 workers", text)
     assert not (tmp_path / "o").exists()
     bad = tmp_path / "bad.toml"
     bad.write_text("[grid]\nspeed_scale = []\ncontroller = ['pd']\n")
