@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import types
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from ..errors import OptionalDependencyError
@@ -43,7 +44,7 @@ from ..progress import say
 try:
     import numba
     from numba.core import event
-except ImportError as _exc:  # numba is an extra (docs/install.md)
+except ImportError as _exc:  # numba missing: the sweeps fall back (docs/install.md)
     raise OptionalDependencyError(
         "numba", "the compiled batch engine", "pip install numba"
     ) from _exc
@@ -71,6 +72,24 @@ __all__ = [
 COMPILE_MESSAGE = "delta-pin: compiling the batch kernels (first use, cached on disk)..."
 
 _PARALLEL = frozenset({"dynamics_batch", "forward_dynamics_batch", "run_loop", "advance"})
+
+
+def _sources_digest() -> str:
+    """A digest of every module the compiled functions come from, and of this one (its
+    options). numba keys a cached function on its own file only: run_loop's cache would
+    outlive a change to control.py. Each compiled copy's name carries this digest, so a
+    change to any of these files makes every cached kernel a miss (the old files stay,
+    unused; docs/batch.md)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    for mod in (cf, control, loop, model_based, simplified, summary):
+        h.update(Path(mod.__file__ or "").read_bytes())
+    h.update(Path(__file__).read_bytes())
+    return h.hexdigest()[:12]
+
+
+_DIGEST = _sources_digest()
 # one namespace for every compiled function: each module's names, then the compiled builds
 _namespace: dict[str, Any] = {
     **vars(summary),
@@ -108,7 +127,7 @@ def _compiled(
     space = _namespace if namespace is None else namespace
     f = getattr(module, name)
     g = types.FunctionType(f.__code__, space, f.__name__, f.__defaults__, f.__closure__)
-    g.__qualname__, g.__module__, g.__doc__ = f.__qualname__, f.__module__, f.__doc__
+    g.__qualname__, g.__module__, g.__doc__ = f"{f.__qualname__}_{_DIGEST}", f.__module__, f.__doc__
     g.__annotations__ = {}
     dispatcher = numba.njit(cache=True, parallel=name in _PARALLEL, error_model="numpy")(g)
     space[name] = dispatcher

@@ -3,7 +3,10 @@ equal options share an entry and different ones never do."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
+import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
@@ -62,3 +65,18 @@ def test_a_second_batch_call_reuses_the_robot_and_gives_the_same_bits() -> None:
     assert (len(engine._ROBOTS), len(engine._CYCLES), len(engine._REFS)) == sizes
     assert first is not None and second is not None
     assert first.q.tobytes() == second.q.tobytes() and first.tau.tobytes() == second.tau.tobytes()
+
+
+def test_every_kernel_s_cache_name_carries_the_sources_digest(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """numba keys a cached function on its own file: the compiled copies' names carry a
+    digest of every source module, so an edit of control.py misses run_loop's cache too."""
+    from delta_pin.batch import control, kernels
+
+    assert kernels.run_loop.py_func.__qualname__ == f"run_loop_{kernels._DIGEST}"
+    assert kernels._sources_digest() == kernels._DIGEST
+    edited = tmp_path / "control.py"
+    edited.write_bytes(Path(control.__file__).read_bytes() + b"\n# edited\n")
+    monkeypatch.setattr(control, "__file__", str(edited))
+    assert kernels._sources_digest() != kernels._DIGEST
