@@ -21,6 +21,7 @@ from .friction import Friction
 from .integrator import ConstrainedIntegrator
 from .payload import Payload
 from .schemes import Integrator
+from .stages import FINITE_OK
 
 __all__ = ["FullPlant"]
 
@@ -111,6 +112,11 @@ class FullPlant:
         self._platform_joint = model.platform_joint
         self._platform_inertia = self.model.inertias[self._platform_joint].copy()
         self._tau = np.zeros(self.model.nv)
+        # held torques without friction on a Euclidean tree: the compiled step, which also
+        # makes _after_step's finite and range checks (the coordinates and their range)
+        self._euclidean = self.integ.euclidean
+        lo, hi = self._bounds if self._limited else (-math.inf, math.inf)
+        self._range = (np.asarray(model.motor_q, dtype=np.int64), float(lo), float(hi))
         self.payload: Payload | None = None
         self.time = 0.0
         self.steps = 0
@@ -218,7 +224,17 @@ class FullPlant:
         self.last_tau = t
         full = self._tau
         full[self._motor_v] = t
-        if self.friction is None:
+        if self.friction is None and self._euclidean:
+            self.q, self.v, status = self.integ.step_held(self.q, self.v, full, *self._range)
+            if status == FINITE_OK:  # the checks of _after_step passed: the rest of it
+                self.steps = n = self.steps + 1
+                self.time += self.dt
+                if self.projection_every and n % self.projection_every == 0:
+                    self.project()
+                if n % self.check_every == 0:
+                    self._check_divergence()
+                return
+        elif self.friction is None:
             self.q, self.v = self.integ.step(self.q, self.v, full)
         else:
             fric = self._friction

@@ -7,14 +7,17 @@ knows about the Delta (tests/dynamics/test_integrator.py checks it on a double p
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
 from ..defaults import PLANT_DT_MAX_S
 from ..errors import InvalidParameterError
+from ..jit import compile_module
 from ..typing import Array
 from ..validation import choice, non_negative, numbers, positive, positive_int
+from . import stages
 from .schemes import ARRAYS, EVALUATIONS, INTEGRATORS, SCHEMES, Integrator, Space
 
 __all__ = ["ConstrainedIntegrator", "INTEGRATORS", "default_baumgarte"]
@@ -76,9 +79,14 @@ class ConstrainedIntegrator:
                 model, self.data, self.constraint_models, self.constraint_datas
             )
         euclidean = model.nq == model.nv and all(j.nq == 1 and j.nv == 1 for j in model.joints[1:])
+        #: Whether q (+) h v = q + h v (every joint one-dof, revolute or prismatic): then
+        #: :meth:`step_held` runs compiled between the dynamics calls.
+        self.euclidean = euclidean
         self._space: Space[Array, Array] = ARRAYS if euclidean else Space(ARRAYS.axpy, self._move)
         self._tau = np.zeros(model.nv)
         self._held = self._held_acceleration()
+        self._stages: Any = None  # the compiled kernels of .stages, built at the first use
+        self._buffers = [np.empty(model.nv) for _ in range(6)]  # stage states (q_i, v_i)
 
     @property
     def evaluations_per_step(self) -> int:
@@ -121,6 +129,46 @@ class ConstrainedIntegrator:
         else:
             raise InvalidParameterError("tau", tau, "joint torques, or a torque law")
         return self._scheme(q, v, self.dt, acc, self._space)
+
+    def step_held(
+        self, q: Array, v: Array, tau: Array, iq: Any, lo: float, hi: float
+    ) -> tuple[Array, Array, int]:
+        """:meth:`step` under held joint torques tau, with the arithmetic between the dynamics
+        calls compiled (:mod:`.stages`: the same bits); Euclidean models only
+        (:attr:`euclidean`). Returns the new (q, v), new arrays, and their
+        :func:`~delta_pin.dynamics.stages.state_status` for the coordinates q[iq] and the
+        range [lo, hi] (-inf, inf: none)."""
+        if not self.constrained:  # plain aba: the numpy schemes
+            q_new, v_new = self.step(q, v, tau)
+            return q_new, v_new, stages.state_status(q_new, v_new, iq, lo, hi)
+        k = self._stages
+        if k is None:
+            k = self._stages = compile_module(stages, stages.KERNELS)
+        m, d = self.model, self.data
+        cms, cds, prox = self.constraint_models, self.constraint_datas, self.proximal
+        cd = pin.constraintDynamics  # looked up at each call, as in _held_acceleration
+        q_new, v_new = np.empty_like(q), np.empty_like(v)
+        name, dt = self.integrator, self.dt
+        if name == "midpoint":
+            q2, v2 = self._buffers[0], self._buffers[1]
+            k.stage(q, v, v, cd(m, d, q, v, tau, cms, cds, prox), 0.5 * dt, q2, v2)
+            a2 = cd(m, d, q2, v2, tau, cms, cds, prox)
+            status = k.end_midpoint(q, v, v2, a2, dt, q_new, v_new, iq, lo, hi)
+        elif name == "rk4":
+            q2, v2, q3, v3, q4, v4 = self._buffers
+            h = 0.5 * dt
+            k1 = cd(m, d, q, v, tau, cms, cds, prox)
+            k.stage(q, v, v, k1, h, q2, v2)
+            k2 = cd(m, d, q2, v2, tau, cms, cds, prox)
+            k.stage(q, v, v2, k2, h, q3, v3)
+            k3 = cd(m, d, q3, v3, tau, cms, cds, prox)
+            k.stage(q, v, v3, k3, dt, q4, v4)
+            k4 = cd(m, d, q4, v4, tau, cms, cds, prox)
+            status = k.end_rk4(q, v, k1, k2, k3, k4, dt, q_new, v_new, iq, lo, hi)
+        else:
+            a1 = cd(m, d, q, v, tau, cms, cds, prox)
+            status = k.end_semi_implicit(q, v, a1, dt, q_new, v_new, iq, lo, hi)
+        return q_new, v_new, int(status)
 
     def _law(self, torque: Callable[[Array, Array], Array]) -> Callable[[Array, Array], Array]:
         """The acceleration under the torque law torque(q, v)."""

@@ -42,7 +42,10 @@ from ..trajectory.cycle import CartesianTrajectory, SampledReference
 from ..typing import Array
 from ..validation import file_stem, positive, positive_int, positive_or_none
 from .building import build_run
+from .compiled import compiled_controller
+from .compiled import kernels as compiled_kernels
 from .config import RunConfig
+from .fast_loop import run_compiled
 from .plan import check_control_dt, plant_substeps, run_periods
 from .recorder import Recorder
 from .results import DEFAULT_CONFIG_EVERY, RunResult, run_name
@@ -196,6 +199,26 @@ def run_closed_loop(
     payload_now = bool(on[0])
     plant.set_payload(sc.payload if payload_now else None)
 
+    cc = compiled_controller(controller)
+    counts = [0, 0]  # samples, configurations recorded by run_compiled
+    if cc is not None:
+        compiled_kernels()  # built (or loaded from the disk cache) before the clock starts
+        t0 = time.perf_counter()
+        try:
+            args = (cc, plant, ref, rc, sc, on, substeps, cfg_every, lim, progress, ctrl_name)
+            run_compiled(*args, counts)
+        except SimulationDivergedError as exc:
+            part = finish(counts[0], counts[1], time.perf_counter() - t0)
+            part.complete = False
+            part.failure = exc.reason
+            exc.partial = part
+            raise
+        except (SingularityError, AssemblyError) as exc:
+            part = finish(counts[0], counts[1], time.perf_counter() - t0)
+            raise _left_model(exc, part, plant) from exc
+        result = finish(counts[0], counts[1], time.perf_counter() - t0)
+        return _finished(result, progress, len(ref), full)
+
     # Local names: the loop runs 10^4 times per run.
     n = len(ref)
     t_ref, q_ref, dq_ref, ddq_ref = ref.t, ref.q, ref.dq, ref.ddq
@@ -267,18 +290,25 @@ def run_closed_loop(
         exc.partial = part
         raise
     except (SingularityError, AssemblyError) as exc:
-        # the state left the region where the kinematics (of the plant or of a
-        # controller's model) exist: a divergence too, and the run so far is kept
-        part = finish(j, c, time.perf_counter() - t0)
-        part.complete = False
-        part.failure = str(exc)
-        state = plant.actuated_position(), plant.actuated_velocity()
-        err = SimulationDivergedError(plant.time, state[0], state[1], str(exc), part)
-        raise err from exc
-    wall = time.perf_counter() - t0
+        raise _left_model(exc, finish(j, c, time.perf_counter() - t0), plant) from exc
+    return _finished(finish(j, c, time.perf_counter() - t0), progress, n, full)
+
+
+def _left_model(exc: Exception, part: RunResult, plant: Plant) -> SimulationDivergedError:
+    """The divergence of a run whose state left the region where the kinematics (of the
+    plant or of a controller's model) exist; ``part`` (the run so far) is kept."""
+    part.complete = False
+    part.failure = str(exc)
+    state = plant.actuated_position(), plant.actuated_velocity()
+    return SimulationDivergedError(plant.time, state[0], state[1], str(exc), part)
+
+
+def _finished(
+    result: RunResult, progress: Progress | None, n: int, full: FullPlant | None
+) -> RunResult:
+    """A complete run's result: the last progress report, the plant's closure residual."""
     if progress is not None:
         progress(n, n)
-    result = finish(j, c, wall)
     if full is not None:
         result.closure_residual = float(full.closure_residual())
     return result
