@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -69,6 +70,8 @@ class SimplifiedPlant:
         self.dq = np.zeros(3)
         self.time = 0.0
         self.last_tau = np.zeros(3)
+        self._key: tuple[Any, ...] = ()
+        self._array = np.zeros(0)
 
     def reset(self, q_act: ArrayLike, dq_act: ArrayLike | None = None, time: float = 0.0) -> None:
         """Put the robot at motor angles q_act [rad] (velocities dq_act [rad/s]) at ``time``
@@ -101,6 +104,17 @@ class SimplifiedPlant:
         if self.torque_limit is not None:
             t = np.clip(t, -self.torque_limit, self.torque_limit)
         self.last_tau = t
+        # the batch engine's compiled step (the same operations, the same bits); any stop
+        # is left to the code below, which raises its own error from the same state
+        key = (self.paper_model, self._m_t, self.dt, self.integrator, self.torque_limit,
+               self.friction, self._limited)  # fmt: skip
+        if key != self._key:
+            self._array, self._key = self._plant_array(), key
+        out = np.empty(9)
+        if _plant_step()(self._array, self.q, self.dq, t, out) == 0:
+            self.q, self.dq = out[0:3], out[3:6]
+            self.time += self.dt
+            return
         try:
             q, dq = self._scheme(
                 self.q.tolist(), self.dq.tolist(), self.dt, self._acceleration(t), FLOATS3
@@ -114,6 +128,15 @@ class SimplifiedPlant:
             check_range(q, p.q_min, p.q_max, self.time + self.dt, q, dq)
         self.q, self.dq = np.array(q), np.array(dq)
         self.time += self.dt
+
+    def _plant_array(self) -> Array:
+        """This plant as the numbers of ``plant_step``
+        (:func:`delta_pin.batch.simplified.plant_array`), its range check as this plant's."""
+        from ..batch import simplified
+
+        pa = simplified.plant_array(self)
+        pa[simplified.RANGE_AT] = 1.0 if self._limited else 0.0
+        return pa
 
     def _acceleration(self, tau: Array) -> Callable[[list[float], list[float]], list[float]]:
         """ddq(q, dq) [rad/s^2] on Python floats under the held torques tau, friction included."""
@@ -149,3 +172,16 @@ class SimplifiedPlant:
     def platform_position(self) -> Array:
         """Platform centre X [m] (forward kinematics of the motor angles)."""
         return kin.forward_kinematics(self.q, self.params)
+
+
+_compiled: list[Any] = []
+
+
+def _plant_step() -> Any:
+    """The compiled ``plant_step`` of :mod:`delta_pin.batch.simplified` (built once)."""
+    if not _compiled:
+        from ..batch import simplified
+        from ..jit import compile_module
+
+        _compiled.append(compile_module(simplified, simplified.HELPERS).plant_step)
+    return _compiled[0]

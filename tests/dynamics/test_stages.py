@@ -92,3 +92,25 @@ def test_the_compiled_step_raises_the_plants_errors() -> None:
     plant.v = plant.v * np.nan
     with pytest.raises(SimulationDivergedError, match="not finite"):
         plant.step([0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("name", INTEGRATORS)
+def test_the_simplified_plants_compiled_step_is_its_python_scheme(name: str) -> None:
+    """SimplifiedPlant.step (the batch engine's compiled plant_step) against its own
+    scheme on Python floats, with a payload change, a torque limit and friction."""
+    from delta_pin.dynamics import Friction, Payload, SimplifiedPlant
+    from delta_pin.dynamics.schemes import FLOATS3, SCHEMES
+
+    for kw in ({}, {"torque_limit": 4.0, "friction": Friction(viscous=0.2, coulomb=0.1)}):
+        plant = SimplifiedPlant(dt=1e-3, integrator=name, joint_range="free", **kw)  # type: ignore[arg-type]
+        plant.reset([0.1, 0.2, 0.3])
+        q, dq = plant.q.tolist(), plant.dq.tolist()
+        for k in range(300):
+            if k == 100:
+                plant.set_payload(Payload(mass=1.0))
+            tau = 200.0 * (np.array([0.1, 0.2, 0.3]) - plant.q) - 5.0 * plant.dq + math.sin(k)
+            plant.step(tau)
+            held = np.clip(tau, -4.0, 4.0) if "torque_limit" in kw else tau
+            q, dq = SCHEMES[name](q, dq, 1e-3, plant._acceleration(held), FLOATS3)
+            assert plant.q.tolist() == q and plant.dq.tolist() == dq
+            assert np.array_equal(plant.last_tau, held)
