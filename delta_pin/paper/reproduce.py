@@ -46,6 +46,7 @@ from ..sim.runner import DEFAULT_CONTROL_DT
 from ..sim.scenarios import get_scenario
 from ..trajectory.cycle import CartesianTrajectory, SampledReference, default_cycle
 from ..validation import choices
+from .batch_check import BatchAngles, batch_check_line, batch_job, largest_difference
 from .checks import Check
 from .data import PAPER_TABLES, paper_row_dict
 from .jobs import RunDone, figure_job, group_figures, run_job
@@ -181,6 +182,8 @@ def reproduce(
         text_parts, markdown, tables, rests, checks = report(
             results, traj, control_dt, mass_model, plant_list, scen_list, ctrl_list
         )
+        if done.batch is not None:
+            text_parts.append(batch_check_line(results, done.batch))
         files = [*done.files, write_text_atomic(stage / "tables.md", markdown)]
         wall = time.perf_counter() - t_start
         summary = {
@@ -202,6 +205,12 @@ def reproduce(
             "rest_errors": rests,
             "acceptance": {p: [c.to_dict() for c in cks] for p, cks in checks.items()},
             "runs": {res.name: res.to_dict() for res in results.values()},
+            "batch_check": None
+            if done.batch is None
+            else {
+                "largest_angle_difference_rad": largest_difference(results, done.batch[0]),
+                "wall_time_s": done.batch[1],
+            },
             "wall_time_s": {
                 "total": wall,
                 "figures": done.figure_time,
@@ -226,6 +235,7 @@ class _Done:
     files: list[Path]
     run_times: dict[str, float]
     figure_time: float
+    batch: BatchAngles | None = None
 
 
 def _run_all(
@@ -276,6 +286,12 @@ def _run_all(
                 )
                 if serial:
                     bar.finish_part(name, len(ref))
+            full = [k for k in cases if k[0] == "full"]
+            check = (
+                pool.submit(batch_job, full, traj, control_dt, mass_model, params, opts)
+                if full
+                else None
+            )
             figs: list[Future[tuple[Path, float]]] = []
             if figures:
                 figs.append(
@@ -298,9 +314,9 @@ def _run_all(
                 path, seconds = fig.result()
                 files.append(path)
                 figure_time += seconds
+            batch = None if check is None else check.result()
     finally:
         bar.close()
     results = {k: results[k] for k in cases}  # the order of the cases, whatever the finish
-    return _Done(
-        results, files, {run_name(*k): run_times[run_name(*k)] for k in cases}, figure_time
-    )
+    times = {run_name(*k): run_times[run_name(*k)] for k in cases}
+    return _Done(results, files, times, figure_time, batch)
