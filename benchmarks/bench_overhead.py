@@ -9,7 +9,8 @@ one fresh process (best of 5 runs and 5 floor loops); with ``--against`` the two
 alternate for ``--rounds`` rounds (default 3), so that both see the same host: on this shared
 machine the host's speed moves by a factor 2 between hours, and the Python parts more than
 the C++ floor. Printed per process: the run and the floor per control period [us] and the
-overhead run / floor - 1. With ``--against``, the recorded arrays of both (angles,
+overhead run / floor - 1, also from the process's CPU time (less moved by other processes
+on a loaded host). With ``--against``, the recorded arrays of both (angles,
 velocities, platform positions, torques, over the same window, on both plants with PD, PD +
 BSNN, PID and computed torque on the paper's model) are compared and must be equal to the
 last bit (the exit status is 1 if not).
@@ -52,11 +53,14 @@ def measure(duration: float) -> dict[str, Any]:
     m, d = plant.model, plant.data
     cms, cds, prox = plant.constraint_models, plant.constraint_datas, plant.proximal
     runs, floors, seq = [], [], []
+    cpu_runs, cpu_floors = [], []
+    cpu = time.process_time
     for rep in range(5):
         ctrl = ctl.make_controller("pd-bsnn", dt=1e-3)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), cpu()
         res = run_closed_loop(plant, ctrl, traj, 1, 1e-3, duration=duration, reference=ref)
         runs.append(time.perf_counter() - t0)
+        cpu_runs.append(cpu() - c0)
         if rep == 0:  # states along the run, cycled for the floor's 2 (N - 1) calls
             qs = [plant.delta.assemble(q) for q in res.q_true[::50]]
             dqs = res.dq[::50]
@@ -65,10 +69,11 @@ def measure(duration: float) -> dict[str, Any]:
             ]
             seq = (states * (2 * len(ref) // len(states) + 1))[: 2 * (len(ref) - 1)]
         tau = np.zeros(m.nv)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), cpu()
         for q, v in seq:
             pin.constraintDynamics(m, d, q, v, tau, cms, cds, prox)
         floors.append(time.perf_counter() - t0)
+        cpu_floors.append(cpu() - c0)
     digest = hashlib.sha256()
     for kind, name in CASES:
         p = make_plant(kind, dt=1e-3)
@@ -79,6 +84,8 @@ def measure(duration: float) -> dict[str, Any]:
     return {
         "run": min(runs),
         "floor": min(floors),
+        "cpu_run": min(cpu_runs),
+        "cpu_floor": min(cpu_floors),
         "periods": len(ref),
         "digest": digest.hexdigest(),
     }
@@ -99,7 +106,8 @@ def show(label: str, r: dict[str, Any]) -> None:
     print(
         f"{label}: run {r['run'] / n * 1e6:6.1f} us a period, floor {r['floor'] / n * 1e6:5.1f} us "
         f"(2 calls), beyond the floor {(r['run'] - r['floor']) / n * 1e6:5.1f} us, "
-        f"overhead {100 * (r['run'] / r['floor'] - 1):.0f} %"
+        f"overhead {100 * (r['run'] / r['floor'] - 1):.0f} % (CPU time: "
+        f"{100 * (r['cpu_run'] / r['cpu_floor'] - 1):.0f} %)"
     )
 
 

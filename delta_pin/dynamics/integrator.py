@@ -147,7 +147,8 @@ class ConstrainedIntegrator:
         m, d = self.model, self.data
         cms, cds, prox = self.constraint_models, self.constraint_datas, self.proximal
         cd = pin.constraintDynamics  # looked up at each call, as in _held_acceleration
-        q_new, v_new = np.empty_like(q), np.empty_like(v)
+        n = q.shape[0]
+        q_new, v_new = np.empty(n), np.empty(n)
         name, dt = self.integrator, self.dt
         if name == "midpoint":
             q2, v2 = self._buffers[0], self._buffers[1]
