@@ -70,6 +70,11 @@ class SimplifiedPlant:
         self.dq = np.zeros(3)
         self.time = 0.0
         self.last_tau = np.zeros(3)
+        #: ``(plant_step, plant_array)``: a compiled build of this step and the plant as
+        #: its numbers (:mod:`delta_pin.batch.simplified`, the same operations, the same
+        #: bits), set by the runner (:func:`delta_pin.sim.compiled.compile_simplified`);
+        #: ``None``: the scheme on Python floats.
+        self.compiled: tuple[Callable[..., int], Callable[[Any], Array]] | None = None
         self._key: tuple[Any, ...] = ()
         self._array = np.zeros(0)
 
@@ -104,17 +109,17 @@ class SimplifiedPlant:
         if self.torque_limit is not None:
             t = np.clip(t, -self.torque_limit, self.torque_limit)
         self.last_tau = t
-        # the batch engine's compiled step (the same operations, the same bits); any stop
-        # is left to the code below, which raises its own error from the same state
-        key = (self.paper_model, self._m_t, self.dt, self.integrator, self.torque_limit,
-               self.friction, self._limited)  # fmt: skip
-        if key != self._key:
-            self._array, self._key = self._plant_array(), key
-        out = np.empty(9)
-        if _plant_step()(self._array, self.q, self.dq, t, out) == 0:
-            self.q, self.dq = out[0:3], out[3:6]
-            self.time += self.dt
-            return
+        if self.compiled is not None:  # any stop is left to the code below (its own error)
+            key = (self.paper_model, self._m_t, self.dt, self.integrator, self.torque_limit,
+                   self.friction, self._limited)  # fmt: skip
+            plant_step, plant_array = self.compiled
+            if key != self._key:
+                self._array, self._key = plant_array(self), key
+            out = np.empty(9)
+            if plant_step(self._array, self.q, self.dq, t, out) == 0:
+                self.q, self.dq = out[0:3], out[3:6]
+                self.time += self.dt
+                return
         try:
             q, dq = self._scheme(
                 self.q.tolist(), self.dq.tolist(), self.dt, self._acceleration(t), FLOATS3
@@ -128,15 +133,6 @@ class SimplifiedPlant:
             check_range(q, p.q_min, p.q_max, self.time + self.dt, q, dq)
         self.q, self.dq = np.array(q), np.array(dq)
         self.time += self.dt
-
-    def _plant_array(self) -> Array:
-        """This plant as the numbers of ``plant_step``
-        (:func:`delta_pin.batch.simplified.plant_array`), its range check as this plant's."""
-        from ..batch import simplified
-
-        pa = simplified.plant_array(self)
-        pa[simplified.RANGE_AT] = 1.0 if self._limited else 0.0
-        return pa
 
     def _acceleration(self, tau: Array) -> Callable[[list[float], list[float]], list[float]]:
         """ddq(q, dq) [rad/s^2] on Python floats under the held torques tau, friction included."""
@@ -172,16 +168,3 @@ class SimplifiedPlant:
     def platform_position(self) -> Array:
         """Platform centre X [m] (forward kinematics of the motor angles)."""
         return kin.forward_kinematics(self.q, self.params)
-
-
-_compiled: list[Any] = []
-
-
-def _plant_step() -> Any:
-    """The compiled ``plant_step`` of :mod:`delta_pin.batch.simplified` (built once)."""
-    if not _compiled:
-        from ..batch import simplified
-        from ..jit import compile_module
-
-        _compiled.append(compile_module(simplified, simplified.HELPERS).plant_step)
-    return _compiled[0]

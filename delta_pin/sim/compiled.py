@@ -38,6 +38,7 @@ __all__ = [
     "kernels",
     "CompiledController",
     "compiled_controller",
+    "compile_simplified",
 ]
 
 #: Status of :func:`control_instant`: the torque computed (and recorded); the tracking error
@@ -150,3 +151,19 @@ def compiled_controller(controller: Any) -> CompiledController | None:
     if type(controller) not in (controllers.PD, controllers.PID, controllers.PDBSNN):
         return None
     return CompiledController(controller)
+
+
+def compile_simplified(plant: Any) -> None:
+    """Give a :class:`~delta_pin.dynamics.SimplifiedPlant` the batch engine's compiled step
+    (:func:`delta_pin.batch.simplified.plant_step`, its ``compiled`` attribute): its steps
+    then give the same bits faster; its range check is the plant's own (``joint_range`` as
+    it was built)."""
+    from ..batch import simplified
+
+    def numbers(p: Any) -> Array:
+        pa = simplified.plant_array(p)
+        pa[simplified.RANGE_AT] = 1.0 if p._limited else 0.0
+        return pa
+
+    step = compile_module(simplified, simplified.HELPERS).plant_step
+    plant.compiled = (step, numbers)

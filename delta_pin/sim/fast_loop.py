@@ -16,6 +16,7 @@ from ..trajectory.cycle import SampledReference
 from .compiled import OK, REFUSED, STATE_DIVERGED, CompiledController, kernels
 from .recorder import Recorder
 from .scenarios import Scenario
+from .stops import _state_diverged, _torque_diverged
 
 __all__ = ["run_compiled"]
 
@@ -98,8 +99,6 @@ def _stop(
     q: Any, dq: Any, qt: Any, ref: SampledReference, tau: Any, lim: float, ctrl_name: str,
 ) -> None:  # fmt: skip
     """Raise what the runner's loop raises at this stop."""
-    from .runner import _state_diverged, _torque_diverged
-
     if status == STATE_DIVERGED:
         raise _state_diverged(t_list[k], qt, dq, ref.q[k] - qt, lim)
     if status == REFUSED:  # the object refuses the same input, with its own error

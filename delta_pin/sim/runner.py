@@ -42,7 +42,7 @@ from ..trajectory.cycle import CartesianTrajectory, SampledReference
 from ..typing import Array
 from ..validation import file_stem, positive, positive_int, positive_or_none
 from .building import build_run
-from .compiled import compiled_controller
+from .compiled import compile_simplified, compiled_controller
 from .compiled import kernels as compiled_kernels
 from .config import RunConfig
 from .fast_loop import run_compiled
@@ -50,6 +50,8 @@ from .plan import check_control_dt, plant_substeps, run_periods
 from .recorder import Recorder
 from .results import DEFAULT_CONFIG_EVERY, RunResult, run_name
 from .scenarios import Scenario, get_scenario
+from .stops import _state_diverged as _state_diverged  # batch.engine reads it here
+from .stops import _torque_diverged
 
 __all__ = [
     "ControllerLike",
@@ -194,6 +196,8 @@ def run_closed_loop(
     def finish(j: int, c: int, wall: float) -> RunResult:
         return rc.result(j, c, wall, label, kind, ctrl_name, sc, trajectory, ref, on, plant)
 
+    if isinstance(plant, SimplifiedPlant) and plant.compiled is None:
+        compile_simplified(plant)  # the same bits, compiled
     plant.reset(ref.q[0])
     controller.reset()
     payload_now = bool(on[0])
@@ -312,29 +316,6 @@ def _finished(
     if full is not None:
         result.closure_residual = float(full.closure_residual())
     return result
-
-
-def _state_diverged(t: float, q: Array, dq: Array, e: Array, lim: float) -> SimulationDivergedError:
-    if not (np.isfinite(q).all() and np.isfinite(dq).all()):
-        return SimulationDivergedError(t, q, dq, "the plant's state is not finite")
-    return SimulationDivergedError(
-        t,
-        q,
-        dq,
-        f"joint tracking error |q_d - q| = {float(np.sqrt(e @ e)):.4g} rad exceeds "
-        f"max_error = {lim:g} rad",
-    )
-
-
-def _torque_diverged(
-    t: float, q: Array, dq: Array, tau: Array, ctrl_name: str
-) -> SimulationDivergedError:
-    if not np.isfinite(dq).all():
-        return SimulationDivergedError(t, q, dq, "the plant's velocity is not finite")
-    what = "a non-finite" if not np.isfinite(tau).all() else "an overflowing"
-    return SimulationDivergedError(
-        t, q, dq, f"controller {ctrl_name!r} returned {what} torque {tau.tolist()} [N m]"
-    )
 
 
 def simulate(

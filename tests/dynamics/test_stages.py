@@ -96,13 +96,15 @@ def test_the_compiled_step_raises_the_plants_errors() -> None:
 
 @pytest.mark.parametrize("name", INTEGRATORS)
 def test_the_simplified_plants_compiled_step_is_its_python_scheme(name: str) -> None:
-    """SimplifiedPlant.step (the batch engine's compiled plant_step) against its own
+    """SimplifiedPlant.step with the batch engine's compiled plant_step against its own
     scheme on Python floats, with a payload change, a torque limit and friction."""
     from delta_pin.dynamics import Friction, Payload, SimplifiedPlant
     from delta_pin.dynamics.schemes import FLOATS3, SCHEMES
+    from delta_pin.sim.compiled import compile_simplified
 
     for kw in ({}, {"torque_limit": 4.0, "friction": Friction(viscous=0.2, coulomb=0.1)}):
         plant = SimplifiedPlant(dt=1e-3, integrator=name, joint_range="free", **kw)  # type: ignore[arg-type]
+        compile_simplified(plant)
         plant.reset([0.1, 0.2, 0.3])
         q, dq = plant.q.tolist(), plant.dq.tolist()
         for k in range(300):
