@@ -6,6 +6,10 @@ their builds."""
 from __future__ import annotations
 
 import math
+import os
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,6 +20,8 @@ from delta_pin.errors import JointLimitError, SimulationDivergedError
 from delta_pin.jit import compile_module
 
 pytest.importorskip("numba")
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _states(plant: FullPlant, n: int, seed: int) -> list[tuple[np.ndarray, np.ndarray]]:
@@ -116,3 +122,28 @@ def test_the_simplified_plants_compiled_step_is_its_python_scheme(name: str) -> 
             q, dq = SCHEMES[name](q, dq, 1e-3, plant._acceleration(held), FLOATS3)
             assert plant.q.tolist() == q and plant.dq.tolist() == dq
             assert np.array_equal(plant.last_tau, held)
+
+
+@pytest.mark.slow
+def test_the_first_compile_is_announced_once_and_a_cached_run_is_silent(tmp_path: Path) -> None:
+    from delta_pin.jit import COMPILE_MESSAGE
+
+    code = (
+        "import numpy as np\n"
+        "from delta_pin.dynamics import FullPlant\n"
+        "p = FullPlant(dt=1e-3, integrator='midpoint'); p.reset([0.1, 0.2, 0.3])\n"
+        "p.step([1.0, 2.0, 3.0])\n"
+        "print(p.q.tolist())\n"
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(ROOT)}
+
+    def run() -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [sys.executable, "-c", code], capture_output=True, text=True, env=env, cwd=ROOT,
+            check=True,
+        )  # fmt: skip
+
+    first, second = run(), run()
+    assert first.stderr.count(COMPILE_MESSAGE) == 1, first.stderr
+    assert COMPILE_MESSAGE not in second.stderr, second.stderr
+    assert first.stdout == second.stdout
