@@ -203,7 +203,10 @@ def run_closed_loop(
     payload_now = bool(on[0])
     plant.set_payload(sc.payload if payload_now else None)
 
-    cc = compiled_controller(controller)
+    # the compiled instant for the built-in controllers on the package's own plants (their
+    # measure() gives float64 arrays); any other pair runs the loop below
+    own = isinstance(plant, (FullPlant, SimplifiedPlant))
+    cc = compiled_controller(controller) if own else None
     counts = [0, 0]  # samples, configurations recorded by run_compiled
     if cc is not None:
         compiled_kernels()  # built (or loaded from the disk cache) before the clock starts
