@@ -270,6 +270,12 @@ class DeltaModel:
         finite_result(pose.translation, "q", q, "the platform position")
         return pose
 
+    @property
+    def platform_slides(self) -> tuple[NDArray[np.intp], Array] | None:
+        """(q indices of the three slides, offset [m]) when the platform position is read off
+        q as ``q[indices] + offset`` (:meth:`platform_position`), else ``None``."""
+        return self._slides
+
     def platform_position(self, q: Array) -> Array:
         """The platform frame's position [m] (3,) for a full configuration q (21,) [m, rad],
         trusted (finite, of the model's size: the plants' hot path). On the cut tree's layout

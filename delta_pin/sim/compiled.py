@@ -35,6 +35,7 @@ __all__ = [
     "REFUSED",
     "TORQUE_DIVERGED",
     "control_instant",
+    "control_instant_full",
     "kernels",
     "CompiledController",
     "compiled_controller",
@@ -93,11 +94,33 @@ def control_instant(
     return OK
 
 
+def control_instant_full(
+    kind: int, k: int, j: int, qf: Array, vf: Array, iq: Any, iv: Any, slides: Any,
+    offset: Array, ref_q: Array, ref_dq: Array, lim2: float, gains: Array, state: Array,
+    knots: Array, start: Array, inv_h: Array, coef: Array, active: Any, tau: Array,
+    terms: Array, rec: Array, rec_terms: Array, rec_x: Array, q: Array, dq: Array,
+) -> int:  # fmt: skip
+    """:func:`control_instant` on the full plant without an encoder: the motor angles
+    q = qf[iq] [rad] and velocities dq = vf[iv] [rad/s] gathered from the full state (into q,
+    dq (3,), also the true angles), and, once recorded, row j of rec_x (M, 3) the platform
+    position qf[slides] + offset [m] (the plant's own, read off the slide joints)."""
+    for i in range(3):
+        q[i] = qf[iq[i]]
+        dq[i] = vf[iv[i]]
+    status = control_instant(kind, k, j, q, dq, q, ref_q, ref_dq, lim2, gains, state, knots,
+                             start, inv_h, coef, active, tau, terms, rec, rec_terms)  # fmt: skip
+    if status == OK and j >= 0:
+        for i in range(3):
+            rec_x[j, i] = qf[slides[i]] + offset[i]
+    return status
+
+
 def kernels() -> Any:
-    """The numba builds: ``control_instant`` and the controller kernels it calls."""
+    """The numba builds: the two instants and the controller kernels they call."""
     steps = compile_module(control, _CONTROL)
     extra = {name: getattr(steps, name) for name in _CONTROL}
-    return compile_module(sys.modules[__name__], ("control_instant",), extra)
+    names = ("control_instant", "control_instant_full")
+    return compile_module(sys.modules[__name__], names, extra)
 
 
 class CompiledController:

@@ -59,6 +59,11 @@ def run_compiled(
     every = max(1, n // 200)
     empty = np.empty
     j = c = 0
+    slides = None if full is None or full.encoder is not None else full.delta.platform_slides
+    if full is not None and slides is not None:
+        _run_full(cc, full, ref, rc, block, rec_terms, slides, sc, on_list, substeps,
+                  cfg_every, lim, progress, ctrl_name, counts)  # fmt: skip
+        return
     try:
         for k in range(n):
             q, dq = measure()
@@ -78,6 +83,65 @@ def run_compiled(
                 j += 1
             if full is not None and k % cfg_every == 0:
                 cfg_q[c] = full.q
+                cfg_t[c] = t_list[k]
+                c += 1
+            if k == n - 1:
+                break
+            for _ in range(substeps):
+                step_plant(tau)
+            if on_list[k + 1] != payload_now:
+                payload_now = on_list[k + 1]
+                plant.set_payload(sc.payload if payload_now else None)
+            if progress is not None and (k + 1) % every == 0:
+                progress(k + 1, n)
+    finally:
+        counts[:] = [j, c]
+        cc.sync()
+
+
+def _run_full(
+    cc: CompiledController, plant: FullPlant, ref: SampledReference, rc: Recorder,
+    block: Any, rec_terms: Any, slides: Any, sc: Scenario, on_list: list[bool],
+    substeps: int, cfg_every: int, lim: float, progress: Any, ctrl_name: str,
+    counts: list[int],
+) -> None:  # fmt: skip
+    """:func:`run_compiled`'s loop on the full plant without an encoder: the instant gathers
+    the motor state and records the platform position itself
+    (:func:`~delta_pin.sim.compiled.control_instant_full`)."""
+    instant = kernels().control_instant_full
+    n, rec = len(ref), rc.rec
+    ref_q, ref_dq = ref.q, ref.dq
+    iq = np.asarray(plant.delta.motor_q, dtype=np.int64)
+    iv = np.asarray(plant.delta.motor_v, dtype=np.int64)
+    index, offset = np.asarray(slides[0], dtype=np.int64), np.asarray(slides[1], dtype=float)
+    rec_x, cfg_q, cfg_t = rc.x, rc.cfg_q, rc.cfg_t
+    step_plant = plant.step
+    kind, terms = cc.kind, cc.terms
+    gains, state, knots, start, inv_h, coef, active = cc.args
+    t_list: list[float] = ref.t.tolist()
+    payload_now = on_list[0]
+    lim2 = lim * lim
+    every = max(1, n // 200)
+    empty = np.empty
+    q, dq = empty(3), empty(3)
+    j = c = 0
+    try:
+        for k in range(n):
+            jk = j if k % rec == 0 else -1
+            tau = empty(3)
+            status = instant(kind, k, jk, plant.q, plant.v, iq, iv, index, offset, ref_q,
+                             ref_dq, lim2, gains, state, knots, start, inv_h, coef, active,
+                             tau, terms, block, rec_terms, rec_x, q, dq)  # fmt: skip
+            if status != OK:
+                qk, dqk = q.copy(), dq.copy()
+                _stop(status, k, cc, rc, rec_terms, t_list, qk, dqk, qk, ref, tau, lim, ctrl_name)
+            if k == 0:
+                cc.stepped = True
+                rc.terms = dict(zip(cc.term_names, rec_terms, strict=True))
+            if jk >= 0:
+                j += 1
+            if k % cfg_every == 0:
+                cfg_q[c] = plant.q
                 cfg_t[c] = t_list[k]
                 c += 1
             if k == n - 1:

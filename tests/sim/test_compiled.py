@@ -160,3 +160,12 @@ def test_the_twin_equals_its_build_and_a_refused_input_touches_nothing() -> None
             outs.append((rec, rec_terms, state))
         for x, y in zip(*outs, strict=True):
             assert np.array_equal(x, y)
+
+
+def test_a_stop_on_the_full_plant_is_the_runners_own() -> None:
+    """The full plant's own instant (the motor state gathered, the platform recorded in the
+    compiled call) stops where the runner's loop stops, with the same partial result."""
+    a = _run("full", "pd-bsnn", {}, False, max_error=2e-3, record_every=2)
+    b = _run("full", "pd-bsnn", {}, True, max_error=2e-3, record_every=2)
+    assert not a[0].complete and len(a[0].t) > 10, len(a[0].t)
+    _same(a, b)
