@@ -181,9 +181,10 @@ def test_a_signal_during_a_run_cleans_up(
     tmp_path: Path, sig: signal.Signals, status: int, word: str
 ) -> None:
     out = tmp_path / "out"
+    # the full plant: 60 s of it take several seconds (the simplified plant's, compiled, 0.3 s)
     proc = _spawn(
-        "simulate", "--controller", "pd", "--duration", "60", "--out", str(out),
-        stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        "simulate", "--controller", "pd", "--plant", "full", "--duration", "60",
+        "--out", str(out), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
     )  # fmt: skip
     assert proc.stderr is not None
     first = proc.stderr.read(1)  # the progress bar: the run has started
