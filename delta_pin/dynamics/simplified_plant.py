@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -69,6 +70,13 @@ class SimplifiedPlant:
         self.dq = np.zeros(3)
         self.time = 0.0
         self.last_tau = np.zeros(3)
+        #: ``(plant_step, plant_array)``: a compiled build of this step and the plant as
+        #: its numbers (:mod:`delta_pin.batch.simplified`, the same operations, the same
+        #: bits), set by the runner (:func:`delta_pin.sim.compiled.compile_simplified`);
+        #: ``None``: the scheme on Python floats.
+        self.compiled: tuple[Callable[..., int], Callable[[Any], Array]] | None = None
+        self._key: tuple[Any, ...] = ()
+        self._array = np.zeros(0)
 
     def reset(self, q_act: ArrayLike, dq_act: ArrayLike | None = None, time: float = 0.0) -> None:
         """Put the robot at motor angles q_act [rad] (velocities dq_act [rad/s]) at ``time``
@@ -101,6 +109,17 @@ class SimplifiedPlant:
         if self.torque_limit is not None:
             t = np.clip(t, -self.torque_limit, self.torque_limit)
         self.last_tau = t
+        if self.compiled is not None:  # any stop is left to the code below (its own error)
+            key = (self.paper_model, self._m_t, self.dt, self.integrator, self.torque_limit,
+                   self.friction, self._limited)  # fmt: skip
+            plant_step, plant_array = self.compiled
+            if key != self._key:
+                self._array, self._key = plant_array(self), key
+            out = np.empty(9)
+            if plant_step(self._array, self.q, self.dq, t, out) == 0:
+                self.q, self.dq = out[0:3], out[3:6]
+                self.time += self.dt
+                return
         try:
             q, dq = self._scheme(
                 self.q.tolist(), self.dq.tolist(), self.dt, self._acceleration(t), FLOATS3

@@ -47,6 +47,7 @@ from ..sim.runner import DEFAULT_CONTROL_DT
 from ..sim.scenarios import get_scenario
 from ..trajectory.cycle import CartesianTrajectory, SampledReference, default_cycle
 from ..validation import choices
+from .batch_check import BatchAngles, batch_check_line, batch_job, largest_difference
 from .checks import Check
 from .data import PAPER_TABLES, paper_row_dict
 from .jobs import RunDone, figure_job, group_figures, html_job, run_job
@@ -203,6 +204,8 @@ def reproduce(
         text_parts, markdown, tables, rests, checks = report(
             results, traj, control_dt, mass_model, plant_list, scen_list, ctrl_list
         )
+        if done.batch is not None:
+            text_parts.append(batch_check_line(results, done.batch))
         files = [*done.files, write_text_atomic(stage / "tables.md", markdown)]
         wall = time.perf_counter() - t_start
         summary = {
@@ -224,6 +227,12 @@ def reproduce(
             "rest_errors": rests,
             "acceptance": {p: [c.to_dict() for c in cks] for p, cks in checks.items()},
             "runs": {res.name: res.to_dict() for res in results.values()},
+            "batch_check": None
+            if done.batch is None
+            else {
+                "largest_angle_difference_rad": largest_difference(results, done.batch[0]),
+                "wall_time_s": done.batch[1],
+            },
             "wall_time_s": {
                 "total": wall,
                 "figures": done.figure_time,
@@ -253,6 +262,7 @@ class _Done:
     run_times: dict[str, float]
     figure_time: float
     playback_time: float = 0.0
+    batch: BatchAngles | None = None
 
 
 def _run_all(
@@ -306,6 +316,12 @@ def _run_all(
                 )
                 if serial:
                     bar.finish_part(name, len(ref))
+            full = [k for k in cases if k[0] == "full"]
+            check = (
+                pool.submit(batch_job, full, traj, control_dt, mass_model, params, opts)
+                if full
+                else None
+            )
             outputs: dict[Future[tuple[Path, float]], str] = {}
             later: list[tuple[str, Callable[..., tuple[Path, float]], tuple[Any, ...]]] = []
 
@@ -351,8 +367,9 @@ def _run_all(
                 if not serial:
                     written_files += 1
                     show()
+            batch = None if check is None else check.result()
     finally:
         bar.close()
     results = {k: results[k] for k in cases}  # the order of the cases, whatever the finish
     ordered_times = {run_name(*k): run_times[run_name(*k)] for k in cases}
-    return _Done(results, files, ordered_times, times["figure"], times["playback"])
+    return _Done(results, files, ordered_times, times["figure"], times["playback"], batch)

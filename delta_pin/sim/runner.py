@@ -42,12 +42,17 @@ from ..trajectory.cycle import CartesianTrajectory, SampledReference
 from ..typing import Array
 from ..validation import file_stem, positive, positive_int, positive_or_none
 from .building import build_run
+from .compiled import compile_simplified, compiled_controller
+from .compiled import kernels as compiled_kernels
 from .config import RunConfig
+from .fast_loop import run_compiled
 from .parts import check_parts
 from .plan import check_control_dt, plant_substeps, run_periods
 from .recorder import Recorder
 from .results import DEFAULT_CONFIG_EVERY, RunResult, run_name
 from .scenarios import Scenario, get_scenario
+from .stops import _state_diverged as _state_diverged  # batch.engine reads it here
+from .stops import _torque_diverged
 
 __all__ = [
     "ControllerLike",
@@ -195,10 +200,35 @@ def run_closed_loop(
     def finish(j: int, c: int, wall: float) -> RunResult:
         return rc.result(j, c, wall, label, kind, ctrl_name, sc, trajectory, ref, on, plant)
 
+    if isinstance(plant, SimplifiedPlant) and plant.compiled is None:
+        compile_simplified(plant)  # the same bits, compiled
     plant.reset(ref.q[0])
     controller.reset()
     payload_now = bool(on[0])
     plant.set_payload(sc.payload if payload_now else None)
+
+    # the compiled instant for the built-in controllers on the package's own plants (their
+    # measure() gives float64 arrays); any other pair runs the loop below
+    own = isinstance(plant, (FullPlant, SimplifiedPlant))
+    cc = compiled_controller(controller) if own else None
+    counts = [0, 0]  # samples, configurations recorded by run_compiled
+    if cc is not None:
+        compiled_kernels()  # built (or loaded from the disk cache) before the clock starts
+        t0 = time.perf_counter()
+        try:
+            args = (cc, plant, ref, rc, sc, on, substeps, cfg_every, lim, progress, ctrl_name)
+            run_compiled(*args, counts)
+        except SimulationDivergedError as exc:
+            part = finish(counts[0], counts[1], time.perf_counter() - t0)
+            part.complete = False
+            part.failure = exc.reason
+            exc.partial = part
+            raise
+        except (SingularityError, AssemblyError) as exc:
+            part = finish(counts[0], counts[1], time.perf_counter() - t0)
+            raise _left_model(exc, part, plant) from exc
+        result = finish(counts[0], counts[1], time.perf_counter() - t0)
+        return _finished(result, progress, len(ref), full)
 
     # Local names: the loop runs 10^4 times per run.
     n = len(ref)
@@ -271,44 +301,28 @@ def run_closed_loop(
         exc.partial = part
         raise
     except (SingularityError, AssemblyError) as exc:
-        # the state left the region where the kinematics (of the plant or of a
-        # controller's model) exist: a divergence too, and the run so far is kept
-        part = finish(j, c, time.perf_counter() - t0)
-        part.complete = False
-        part.failure = str(exc)
-        state = plant.actuated_position(), plant.actuated_velocity()
-        err = SimulationDivergedError(plant.time, state[0], state[1], str(exc), part)
-        raise err from exc
-    wall = time.perf_counter() - t0
+        raise _left_model(exc, finish(j, c, time.perf_counter() - t0), plant) from exc
+    return _finished(finish(j, c, time.perf_counter() - t0), progress, n, full)
+
+
+def _left_model(exc: Exception, part: RunResult, plant: Plant) -> SimulationDivergedError:
+    """The divergence of a run whose state left the region where the kinematics (of the
+    plant or of a controller's model) exist; ``part`` (the run so far) is kept."""
+    part.complete = False
+    part.failure = str(exc)
+    state = plant.actuated_position(), plant.actuated_velocity()
+    return SimulationDivergedError(plant.time, state[0], state[1], str(exc), part)
+
+
+def _finished(
+    result: RunResult, progress: Progress | None, n: int, full: FullPlant | None
+) -> RunResult:
+    """A complete run's result: the last progress report, the plant's closure residual."""
     if progress is not None:
         progress(n, n)
-    result = finish(j, c, wall)
     if full is not None:
         result.closure_residual = float(full.closure_residual())
     return result
-
-
-def _state_diverged(t: float, q: Array, dq: Array, e: Array, lim: float) -> SimulationDivergedError:
-    if not (np.isfinite(q).all() and np.isfinite(dq).all()):
-        return SimulationDivergedError(t, q, dq, "the plant's state is not finite")
-    return SimulationDivergedError(
-        t,
-        q,
-        dq,
-        f"joint tracking error |q_d - q| = {float(np.sqrt(e @ e)):.4g} rad exceeds "
-        f"max_error = {lim:g} rad",
-    )
-
-
-def _torque_diverged(
-    t: float, q: Array, dq: Array, tau: Array, ctrl_name: str
-) -> SimulationDivergedError:
-    if not np.isfinite(dq).all():
-        return SimulationDivergedError(t, q, dq, "the plant's velocity is not finite")
-    what = "a non-finite" if not np.isfinite(tau).all() else "an overflowing"
-    return SimulationDivergedError(
-        t, q, dq, f"controller {ctrl_name!r} returned {what} torque {tau.tolist()} [N m]"
-    )
 
 
 def simulate(
