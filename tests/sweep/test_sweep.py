@@ -71,6 +71,29 @@ def fast_spec(tmp_path: Path) -> Path:
     return path
 
 
+#: The kill tests' spec: the same cases on the full plant for 1 s each, run on the single-case
+#: path (``--no-batch``): each case takes a few tenths of a second, so a worker killed after
+#: the first row still holds cases (on the batch engine the whole sweep ends within the
+#: driver's first poll, and the kill would find nothing left to lose).
+KILL_TOML = FAST_TOML.replace('plant = "simplified"', 'plant = "full"').replace(
+    "duration_s = 0.5", "duration_s = 1.0"
+)
+
+
+def kill_spec(tmp_path: Path) -> Path:
+    path = tmp_path / "kill.toml"
+    path.write_text(KILL_TOML)
+    return path
+
+
+@pytest.fixture(scope="module")
+def kill_run(tmp_path_factory: pytest.TempPathFactory) -> list[dict[str, Any]]:
+    """The kill spec's rows from an undisturbed run on the single-case path."""
+    tmp = tmp_path_factory.mktemp("kill")
+    run_sweep(kill_spec(tmp), tmp / "out", workers=2, progress=False, batch=False)
+    return read_rows(tmp / "out" / "rows.jsonl")
+
+
 def stable(rows: list[dict[str, Any]]) -> dict[str, dict[str, Any]]:
     return {r["case_id"]: {k: v for k, v in r.items() if k not in VOLATILE_COLUMNS} for r in rows}
 
@@ -414,7 +437,7 @@ def cmdline(pid: int) -> str:
 def start_driver(spec: Path, out: Path) -> subprocess.Popen[bytes]:
     return subprocess.Popen(
         [sys.executable, "-m", "delta_pin.sweep", str(spec), "--out", str(out), "--workers", "2",
-         "--no-progress"],
+         "--no-progress", "--no-batch"],
         env=env(), stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, start_new_session=True,
     )  # fmt: skip
 
@@ -432,9 +455,9 @@ def wait_rows(out: Path, n: int, proc: subprocess.Popen[bytes], timeout: float =
 
 @pytest.mark.slow
 def test_sigkill_of_the_driver_loses_only_the_cases_in_flight(
-    pool_run: dict[str, Any], tmp_path: Path
+    kill_run: list[dict[str, Any]], tmp_path: Path
 ) -> None:
-    spec, out = fast_spec(tmp_path), tmp_path / "out"
+    spec, out = kill_spec(tmp_path), tmp_path / "out"
     proc = start_driver(spec, out)
     try:
         wait_rows(out, 1, proc)
@@ -452,15 +475,17 @@ def test_sigkill_of_the_driver_loses_only_the_cases_in_flight(
         assert not any(cmdline(p) for p in pool), "orphaned workers or resource tracker still run"
     finally:
         stop(proc)
-    report = run_sweep(spec, out, workers=2, progress=False)
+    report = run_sweep(spec, out, workers=2, progress=False, batch=False)
     assert report.skipped == before and report.ran == 12 - before
     rows = read_rows(out / "rows.jsonl")
-    assert len(rows) == 12 and stable(rows) == stable(pool_run["rows"])
+    assert len(rows) == 12 and stable(rows) == stable(kill_run)
 
 
 @pytest.mark.slow
-def test_sigkill_of_a_worker_reruns_its_cases(pool_run: dict[str, Any], tmp_path: Path) -> None:
-    spec, out = fast_spec(tmp_path), tmp_path / "out"
+def test_sigkill_of_a_worker_reruns_its_cases(
+    kill_run: list[dict[str, Any]], tmp_path: Path
+) -> None:
+    spec, out = kill_spec(tmp_path), tmp_path / "out"
     proc = start_driver(spec, out)
     try:
         wait_rows(out, 1, proc)
@@ -473,7 +498,7 @@ def test_sigkill_of_a_worker_reruns_its_cases(pool_run: dict[str, Any], tmp_path
     session = json.loads((out / "manifest.json").read_text())["sessions"][-1]
     assert session["restarts"] >= 1 and session["ran"] == 12  # the pool was rebuilt
     rows = read_rows(out / "rows.jsonl")
-    assert len(rows) == 12 and stable(rows) == stable(pool_run["rows"])
+    assert len(rows) == 12 and stable(rows) == stable(kill_run)
 
 
 # --------------------------------------------------------------------------------------
