@@ -123,8 +123,10 @@ def provenance(rows: Sequence[Row], folders: Sequence[str | Path]) -> str:
     wall = sum(float(r["wall_time_s"] or 0.0) for r in rows)
     robot = sum(float(r["simulated_s"] or 0.0) for r in rows)
     versions = sorted({str(r.get("delta_pin_version")) for r in rows})
+    ran = {e: sum(1 for r in rows if r.get("engine") == e) for e in ("batch", "single")}
     return (
         f"{n} cases ({status['ok']} ok, {status['diverged']} diverged, {status['error']} "
-        f"error), {robot:.0f} s of robot time in {wall:.0f} s of worker time; delta-pin "
+        f"error), {robot:.0f} s of robot time in {wall:.0f} s of worker time ({ran['batch']} "
+        f"on the batch engine, {ran['single']} on the single-case path); delta-pin "
         f"{', '.join(versions)}; results: {', '.join(str(f) for f in folders)}.\n"
     )
