@@ -33,7 +33,7 @@ import numpy as np
 
 from delta_pin.schema import METRIC_COLUMNS
 from delta_pin.sweep import load_spec, plan_cases, run_sweep
-from delta_pin.sweep.driver import DEFAULT_CHUNK
+from delta_pin.sweep.driver import DEFAULT_CHUNK, threads_per_worker
 from delta_pin.sweep.engines import LocalEngine
 from delta_pin.sweep.planning import Case
 from delta_pin.sweep.worker import Chunk, run_case, run_chunk
@@ -52,9 +52,10 @@ def run(cases: list[Any], workers: int, chunk: int | None) -> tuple[float, list[
     t0 = time.perf_counter()
     if chunk is None:
         rows = list(engine.map_unordered(run_case, cases, (None,), _failed))
-    else:
+    else:  # the compiled loop's threads per worker as the sweep sets them
         tasks = [Chunk(tuple(cases[i : i + chunk])) for i in range(0, len(cases), chunk)]
-        rows = [r for block in engine.map_unordered(run_chunk, tasks, (None,), _failed)
+        args = (None, threads_per_worker(engine))
+        rows = [r for block in engine.map_unordered(run_chunk, tasks, args, _failed)
                 for r in block]  # fmt: skip
     return time.perf_counter() - t0, rows
 

@@ -164,6 +164,16 @@ def _batch_check(plan: Plan, rows: list[dict[str, Any]], k: int) -> dict[str, An
     return {"cases": [rows[i]["case_id"] for i in pick], **worst}
 
 
+def threads_per_worker(engine: Engine) -> int:
+    """The compiled loop's threads in each worker: the local pool's CPUs shared out over its
+    workers (at least one each), one on Dask (its workers are started one per core, with
+    ``--nthreads 1``). numba's default, every CPU in every worker, oversubscribes the cores:
+    study 2 took 142 s with it and 67 s with one thread a worker, on 2 workers and 2 CPUs."""
+    if engine.name != "local":
+        return 1
+    return max(1, default_workers() // engine.workers)
+
+
 def _lost_rows(chunk: Chunk, reason: str) -> list[dict[str, Any]]:
     return [_lost_row(case, reason) for case in chunk.cases]
 
@@ -256,7 +266,8 @@ def run_cases(
                 left = plan.n_cases - skipped
                 size = max(1, min(chunk, -(-left // (4 * engine.workers))))
                 tasks: Iterator[Any] = (Chunk(c) for c in _chunks(todo, size))
-                stream = engine.map_unordered(run_chunk, tasks, (runs_dir,), _lost_rows)
+                args = (runs_dir, threads_per_worker(engine))
+                stream = engine.map_unordered(run_chunk, tasks, args, _lost_rows)
                 results = stream
             else:
                 stream = engine.map_unordered(run_case, todo, (runs_dir,), _lost_row)

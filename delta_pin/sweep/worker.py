@@ -11,10 +11,12 @@ and a run file that cannot be written (a full disk) is no row at all: the row ca
 
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
 import time
 import traceback
+from collections.abc import Iterator
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -164,11 +166,15 @@ class Chunk:
         return f"{self.cases[0].case_id}+{len(self.cases)}"
 
 
-def run_chunk(chunk: Chunk, runs_dir: str | None = None) -> list[dict[str, Any]]:
+def run_chunk(
+    chunk: Chunk, runs_dir: str | None = None, threads: int | None = None
+) -> list[dict[str, Any]]:
     """The rows of a chunk's cases: one call of the batch engine
     (:func:`~delta_pin.batch.engine.run_batch`) for the cases it covers, the single-case
     path for the others; each row's ``engine`` says which ran it. Never raises for the
-    cases' own failures."""
+    cases' own failures. ``threads``: the compiled loop's threads during the call (numba's
+    setting is the calling thread's, restored after; ``None``: numba's own, one per CPU),
+    so that worker processes side by side do not share the cores out twice."""
     from ..batch.engine import run_batch
 
     t0 = time.perf_counter()
@@ -180,11 +186,31 @@ def run_chunk(chunk: Chunk, runs_dir: str | None = None) -> list[dict[str, Any]]
             cases.append(case)
         except Exception as exc:
             rows[case.index] = case_row(case, None, exc, "single", 0.0, runs_dir)
-    outcomes = run_batch(configs, [dict(c.cycle) for c in cases], names=[c.case_id for c in cases])
+    with _numba_threads(threads):
+        outcomes = run_batch(
+            configs, [dict(c.cycle) for c in cases], names=[c.case_id for c in cases]
+        )
     wall = (time.perf_counter() - t0) / max(1, len(cases))
     for case, out in zip(cases, outcomes, strict=True):
         rows[case.index] = case_row(case, out.result, out.error, out.engine, wall, runs_dir)
     return [rows[c.index] for c in chunk.cases]
+
+
+@contextlib.contextmanager
+def _numba_threads(threads: int | None) -> Iterator[None]:
+    """numba's thread count set to ``threads`` (at most its own maximum) inside the block."""
+    if threads is None:
+        yield
+        return
+    import numba
+
+    before = numba.get_num_threads()
+    most = int(getattr(numba.config, "NUMBA_NUM_THREADS", before))  # the threads it started
+    numba.set_num_threads(max(1, min(int(threads), most)))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(before)
 
 
 def case_row(
