@@ -14,7 +14,8 @@ a temporary folder), and its real wall time is set against the per-case path's e
 kept): a quantised reading at a step's edge turns the two paths' 1e-9 rad difference into a
 whole step, so this shows the agreement of the dynamics themselves.
 
-Run: python benchmarks/bench_studies.py [studies/robustness.toml] [--cases 32] [--workers 2]
+Run: python benchmarks/bench_studies.py [SPEC.toml (default: the shipped robustness.toml)]
+[--cases 32] [--workers 2]
 [--full] [--exact-encoder]
 """
 
@@ -82,7 +83,7 @@ def largest_difference(a: list[dict[str, Any]], b: list[dict[str, Any]]) -> tupl
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("spec", nargs="?", default=str(ROOT / "studies" / "robustness.toml"))
+    parser.add_argument("spec", nargs="?", default=None, help="default: the shipped robustness")
     parser.add_argument("--cases", type=int, default=32, help="the sample's size k")
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--seed", type=int, default=1)
@@ -90,6 +91,10 @@ def main() -> None:
     parser.add_argument("--exact-encoder", action="store_true", help="no quantisation")
     args = parser.parse_args()
 
+    if args.spec is None:
+        from delta_pin.sweep import example_spec
+
+        args.spec = str(example_spec("robustness"))
     plan = plan_cases(load_spec(args.spec))
     n = plan.n_cases
     pick = set(np.random.default_rng(args.seed).choice(n, size=min(args.cases, n), replace=False))

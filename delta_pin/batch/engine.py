@@ -120,6 +120,7 @@ class _Cache:
     def __init__(self) -> None:
         self.paths: dict[tuple[Any, ...], tuple[CartesianTrajectory, Any]] = {}
         self.scenarios: dict[tuple[Any, ...], Any] = {}
+        self.refs: dict[tuple[Any, ...], SampledReference] = {}
 
     def cycle(
         self, config: RunConfig, cycle: Any, params: DeltaParameters
@@ -213,8 +214,21 @@ class _Cache:
     ) -> SampledReference:
         from ..sweep.planning import canonical_json
 
-        key = (canonical_json(traj.to_dict()), traj.params, dt, duration)
-        return _REFS.get(key, lambda: traj.precompute(dt, duration))
+        data = traj.to_dict()
+        key = (canonical_json(data), traj.params, dt, duration)
+        if key in self.refs:
+            return self.refs[key]
+        # the path's samples do not depend on the payload flags of its segments (a random
+        # schedule gives each seed its own): one precompute per geometry, the flags per cycle
+        shape = {**data, "segments": [{k: v for k, v in seg.items() if k != "payload"}
+                                      for seg in data["segments"]]}  # fmt: skip
+        geo = (canonical_json(shape), traj.params, dt, duration)
+        ref = _REFS.get(geo, lambda: traj.precompute(dt, duration))
+        flags = np.asarray(traj.payload_active(ref.t), dtype=bool)
+        if not np.array_equal(flags, ref.payload):
+            ref = replace(ref, payload=flags)
+        self.refs[key] = ref
+        return ref
 
 
 def _value_key(value: Any) -> Hashable:
@@ -231,17 +245,21 @@ def _value_key(value: Any) -> Hashable:
 
 def _noise(config: RunConfig, n: int) -> tuple[Array, Array] | None:
     """The encoder's noise of n readings, drawn as :class:`~delta_pin.dynamics.Encoder`
-    draws it (``normal(0, s, 3)`` for the angles, then for the velocities, each reading)."""
+    draws it (``normal(0, s, 3)`` for the angles, then for the velocities, each reading): the
+    same standard normals in the same order, drawn at once and scaled as ``normal`` scales
+    them (0 + s z; tests/batch/test_engine.py checks the bits)."""
     sq, sv = config.encoder_noise_rad, config.encoder_velocity_noise_rad_s
     if sq <= 0.0 and sv <= 0.0:
         return None
     rng = np.random.default_rng(config.encoder_seed_used)
     nq, nv = np.zeros((n, 3)), np.zeros((n, 3))
-    for k in range(n):
-        if sq > 0.0:
-            nq[k] = rng.normal(0.0, sq, 3)
-        if sv > 0.0:
-            nv[k] = rng.normal(0.0, sv, 3)
+    if sq > 0.0 and sv > 0.0:
+        z = rng.standard_normal((n, 6))
+        nq[:], nv[:] = 0.0 + sq * z[:, :3], 0.0 + sv * z[:, 3:]
+    elif sq > 0.0:
+        nq[:] = 0.0 + sq * rng.standard_normal((n, 3))
+    else:
+        nv[:] = 0.0 + sv * rng.standard_normal((n, 3))
     return nq, nv
 
 

@@ -90,6 +90,12 @@ def _sources_digest() -> str:
 
 
 _DIGEST = _sources_digest()
+#: The closed form's helpers that take arrays, inlined by numba where they are called (an
+#: array argument costs reference counting that LLVM's own inlining leaves in place): a
+#: dynamics call about 20 % cheaper for 10 % more compile time. The small helpers on tuples
+#: LLVM inlines by itself; inlining them at numba's level too, or the dynamics into the
+#: plant step, tripled the compile time (docs/batch.md).
+_INLINE = frozenset({"_row", "_body", "_chain", "_kinematics", "_world_inertia"})
 # one namespace for every compiled function: each module's names, then the compiled builds
 _namespace: dict[str, Any] = {
     **vars(summary),
@@ -129,7 +135,10 @@ def _compiled(
     g = types.FunctionType(f.__code__, space, f.__name__, f.__defaults__, f.__closure__)
     g.__qualname__, g.__module__, g.__doc__ = f"{f.__qualname__}_{_DIGEST}", f.__module__, f.__doc__
     g.__annotations__ = {}
-    dispatcher = numba.njit(cache=True, parallel=name in _PARALLEL, error_model="numpy")(g)
+    inline = "always" if name in _INLINE else "never"
+    dispatcher = numba.njit(
+        cache=True, parallel=name in _PARALLEL, error_model="numpy", inline=inline
+    )(g)
     space[name] = dispatcher
     _ours.add(id(dispatcher))
     return dispatcher

@@ -80,3 +80,52 @@ def test_every_kernel_s_cache_name_carries_the_sources_digest(
     edited.write_bytes(Path(control.__file__).read_bytes() + b"\n# edited\n")
     monkeypatch.setattr(control, "__file__", str(edited))
     assert kernels._sources_digest() != kernels._DIGEST
+
+
+@given(
+    st.sampled_from([0.0, 1e-6, 3e-4, 0.9]),
+    st.sampled_from([0.0, 2e-5, 1.3]),
+    st.integers(0, 2**31),
+    st.integers(1, 300),
+)
+def test_the_batch_draws_the_encoder_s_own_noise(sq: float, sv: float, seed: int, n: int) -> None:
+    """The noise the batch draws at once is the noise :class:`Encoder` adds reading by
+    reading (angles, then velocities), to the bit: an Encoder with no quantisation reading a
+    zero state returns its noise."""
+    from delta_pin.batch.engine import _noise
+    from delta_pin.dynamics import Encoder
+    from delta_pin.sim.config import RunConfig
+
+    config = RunConfig(encoder_noise_rad=sq, encoder_velocity_noise_rad_s=sv, encoder_seed=seed)
+    got = _noise(config, n)
+    if sq == 0.0 and sv == 0.0:
+        assert got is None
+        return
+    assert got is not None
+    enc = Encoder(None, sq, sv, seed=config.encoder_seed_used)
+    zero = np.zeros(3)
+    for k in range(n):
+        qm, dqm = enc(zero, zero)
+        assert qm.tobytes() == got[0][k].tobytes() and dqm.tobytes() == got[1][k].tobytes()
+
+
+def test_one_geometry_many_payload_flags_share_a_reference_with_their_own_flags() -> None:
+    """Random payload schedules give each seed its own payload flags on the same path: the
+    batch samples the path once, and each case's reference is what precompute gives for its
+    own cycle, to the bit."""
+    from delta_pin.batch.engine import _Cache
+    from delta_pin.robot import DeltaParameters
+    from delta_pin.sim.config import RunConfig
+
+    cache, params = _Cache(), DeltaParameters.paper()
+    refs = []
+    for seed in range(6):
+        config = RunConfig(scenario=2, payload_schedule="random", payload_seed=seed)
+        traj, _ = cache.cycle(config, cache.default_cycle(params), params)
+        ref = cache.reference(traj, 1e-3, None)
+        fresh = traj.precompute(1e-3, None)
+        for name in ("t", "x", "dx", "ddx", "q", "dq", "ddq", "payload"):
+            assert getattr(ref, name).tobytes() == getattr(fresh, name).tobytes(), name
+        refs.append(ref)
+    assert len({r.payload.tobytes() for r in refs}) > 1  # the seeds differ
+    assert all(r.q is refs[0].q for r in refs)  # one sampled path
