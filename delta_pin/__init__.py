@@ -70,14 +70,8 @@ def __getattr__(name: str) -> object:
 
         return getattr(viewer, name)
     if name in ("BallClosureTask", "closure_tasks"):
-        try:
-            from .robot import pink_closures
-        except ImportError as exc:
-            if not (exc.name or "").startswith("pink"):
-                raise
-            raise OptionalDependencyError(
-                "pin-pink", "the pink closure tasks", "pip install pin-pink daqp"
-            ) from exc
+        from .robot import pink_closures  # OptionalDependencyError without pink
+
         return getattr(pink_closures, name)
     raise AttributeError(f"module 'delta_pin' has no attribute {name!r}")
 

@@ -18,9 +18,15 @@ from typing import Any
 
 import numpy as np
 import pinocchio as pin
-from pink.tasks import Task
 
-from ..errors import InvalidInputError
+from ..errors import InvalidInputError, OptionalDependencyError
+
+try:  # pink is optional (the test extra); delta_pin.BallClosureTask loads this on first use
+    from pink.tasks import Task
+except ImportError as _exc:
+    raise OptionalDependencyError(
+        "pin-pink", "the pink closure tasks", "pip install pin-pink daqp"
+    ) from _exc
 from ..typing import Array
 
 __all__ = ["BallClosureTask", "closure_tasks"]

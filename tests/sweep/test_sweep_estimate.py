@@ -38,13 +38,25 @@ def test_after_a_resume_only_the_cases_left_are_counted_and_estimated(tmp_path: 
     assert "(4 already done, 2 to run)" in est.summary() and est.wall_s > 0
 
 
+#: One controller on the full plant under two schemes: RK4 runs on the batch engine, the
+#: midpoint scheme on the single path.
+ENGINES = {
+    "sweep": {"name": "engines"},
+    "base": {"plant": "full", "controller": "pd-gravity", "scenario": 1, "speed_scale": 4.0,
+             "duration_s": DURATION_S},
+    "grid": {"integrator": ["rk4", "midpoint"]},
+}  # fmt: skip
+
+
 def test_each_case_is_estimated_on_the_engine_that_will_run_it(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    """PD and PID run on the batch engine, the model-based PD + gravity on the single path;
-    without batch (or without numba) every case is the single path's."""
-    engines = {tuple(k.split("/")[2:4]) for k in estimate(SPEC, workers=1).probe}
-    assert engines == {("pd", "batch"), ("pid", "batch"), ("pd-gravity", "single")}
+    """The full plant's RK4 runs on the batch engine, its midpoint scheme on the single path
+    (every built-in controller is batched); without batch (or without numba) every case is
+    the single path's."""
+    keys = [k.split("/") for k in estimate(ENGINES, workers=1).probe]
+    assert {(k[1], k[3]) for k in keys} == {("rk4", "batch"), ("midpoint", "single")}
+    assert {k.split("/")[3] for k in estimate(SPEC, workers=1).probe} == {"batch"}
     single = {k.split("/")[3] for k in estimate(SPEC, workers=1, batch=False).probe}
     assert single == {"single"}
     monkeypatch.setattr(dryrun, "batch_available", lambda: False)

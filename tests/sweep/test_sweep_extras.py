@@ -51,11 +51,11 @@ def test_without_numba_every_case_runs_on_the_single_case_path(
     assert {r["engine"] for r in read_rows(out / "rows.jsonl")} == {"single"}
 
 
-def test_the_batch_kernels_without_numba_name_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_batch_kernels_without_numba_name_the_install(monkeypatch: pytest.MonkeyPatch) -> None:
     import importlib
 
     monkeypatch.delitem(sys.modules, "delta_pin.batch.kernels", raising=False)
     monkeypatch.setitem(sys.modules, "numba", None)  # import numba fails
-    with pytest.raises(OptionalDependencyError, match=r"delta-pin\[batch\]") as info:
+    with pytest.raises(OptionalDependencyError, match=r"pip install numba") as info:
         importlib.import_module("delta_pin.batch.kernels")
     assert info.value.package == "numba"
