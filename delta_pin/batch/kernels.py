@@ -36,7 +36,7 @@ from __future__ import annotations
 import types
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from ..errors import OptionalDependencyError
 from ..progress import say
@@ -135,8 +135,8 @@ def _compiled(
     g = types.FunctionType(f.__code__, space, f.__name__, f.__defaults__, f.__closure__)
     g.__qualname__, g.__module__, g.__doc__ = f"{f.__qualname__}_{_DIGEST}", f.__module__, f.__doc__
     g.__annotations__ = {}
-    inline = "always" if name in _INLINE else "never"
-    dispatcher = numba.njit(
+    inline: Literal["always", "never"] = "always" if name in _INLINE else "never"
+    dispatcher: Callable[..., Any] = numba.njit(
         cache=True, parallel=name in _PARALLEL, error_model="numpy", inline=inline
     )(g)
     space[name] = dispatcher
