@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 from ..dynamics import FullPlant, Plant, SimplifiedPlant
 from ..trajectory.cycle import SampledReference
 from .compiled import OK, REFUSED, STATE_DIVERGED, CompiledController, kernels
+from .periods import PeriodEnd
 from .recorder import Recorder
 from .scenarios import Scenario
 from .stops import _state_diverged, _torque_diverged
@@ -46,24 +47,23 @@ def run_compiled(
     block = np.empty((4,) + rc.q.shape)  # measured q, true q, dq, tau: the recorder's rows
     rc.q, rc.q_true, rc.dq, rc.tau = block[0], block[1], block[2], block[3]
     rec_terms = np.empty((len(cc.term_names),) + rc.q.shape)
-    rec_x, cfg_q, cfg_t = rc.x, rc.cfg_q, rc.cfg_t
-    measure, actual, step_plant = plant.measure, plant.actuated_position, plant.step
+    rec_x = rc.x
+    measure, actual = plant.measure, plant.actuated_position
     exact = getattr(plant, "encoder", False) is None  # measured angles are the true ones
     platform = None if isinstance(plant, SimplifiedPlant) else plant.platform_position
     kind, terms = cc.kind, cc.terms
     gains, state, knots, start, inv_h, coef, active = cc.args
     t_list: list[float] = ref.t.tolist()
     on_list: list[bool] = on.tolist()
-    payload_now = on_list[0]
     lim2 = lim * lim
-    every = max(1, n // 200)
     empty = np.empty
-    j = c = 0
+    j = 0
     slides = None if full is None or full.encoder is not None else full.delta.platform_slides
     if full is not None and slides is not None:
         _run_full(cc, full, ref, rc, block, rec_terms, slides, sc, on_list, substeps,
                   cfg_every, lim, progress, ctrl_name, counts)  # fmt: skip
         return
+    end = PeriodEnd(plant, sc, on_list, t_list, substeps, cfg_every, rc.cfg_q, rc.cfg_t, progress)
     try:
         for k in range(n):
             q, dq = measure()
@@ -81,21 +81,10 @@ def run_compiled(
                 if platform is not None:
                     rec_x[j] = platform()
                 j += 1
-            if full is not None and k % cfg_every == 0:
-                cfg_q[c] = full.q
-                cfg_t[c] = t_list[k]
-                c += 1
-            if k == n - 1:
+            if not end(k, tau):
                 break
-            for _ in range(substeps):
-                step_plant(tau)
-            if on_list[k + 1] != payload_now:
-                payload_now = on_list[k + 1]
-                plant.set_payload(sc.payload if payload_now else None)
-            if progress is not None and (k + 1) % every == 0:
-                progress(k + 1, n)
     finally:
-        counts[:] = [j, c]
+        counts[:] = [j, end.c]
         cc.sync()
 
 
@@ -114,17 +103,15 @@ def _run_full(
     iq = np.asarray(plant.delta.motor_q, dtype=np.int64)
     iv = np.asarray(plant.delta.motor_v, dtype=np.int64)
     index, offset = np.asarray(slides[0], dtype=np.int64), np.asarray(slides[1], dtype=float)
-    rec_x, cfg_q, cfg_t = rc.x, rc.cfg_q, rc.cfg_t
-    step_plant = plant.step
+    rec_x = rc.x
     kind, terms = cc.kind, cc.terms
     gains, state, knots, start, inv_h, coef, active = cc.args
     t_list: list[float] = ref.t.tolist()
-    payload_now = on_list[0]
     lim2 = lim * lim
-    every = max(1, n // 200)
     empty = np.empty
     q, dq = empty(3), empty(3)
-    j = c = 0
+    j = 0
+    end = PeriodEnd(plant, sc, on_list, t_list, substeps, cfg_every, rc.cfg_q, rc.cfg_t, progress)
     try:
         for k in range(n):
             jk = j if k % rec == 0 else -1
@@ -140,21 +127,10 @@ def _run_full(
                 rc.terms = dict(zip(cc.term_names, rec_terms, strict=True))
             if jk >= 0:
                 j += 1
-            if k % cfg_every == 0:
-                cfg_q[c] = plant.q
-                cfg_t[c] = t_list[k]
-                c += 1
-            if k == n - 1:
+            if not end(k, tau):
                 break
-            for _ in range(substeps):
-                step_plant(tau)
-            if on_list[k + 1] != payload_now:
-                payload_now = on_list[k + 1]
-                plant.set_payload(sc.payload if payload_now else None)
-            if progress is not None and (k + 1) % every == 0:
-                progress(k + 1, n)
     finally:
-        counts[:] = [j, c]
+        counts[:] = [j, end.c]
         cc.sync()
 
 

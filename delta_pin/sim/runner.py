@@ -47,6 +47,7 @@ from .compiled import kernels as compiled_kernels
 from .config import RunConfig
 from .fast_loop import run_compiled
 from .parts import check_parts
+from .periods import PeriodEnd
 from .plan import check_control_dt, plant_substeps, run_periods
 from .recorder import Recorder
 from .results import DEFAULT_CONFIG_EVERY, RunResult, run_name
@@ -234,8 +235,7 @@ def run_closed_loop(
     n = len(ref)
     t_ref, q_ref, dq_ref, ddq_ref = ref.t, ref.q, ref.dq, ref.ddq
     rec_q, rec_qt, rec_dq, rec_x, rec_tau = rc.q, rc.q_true, rc.dq, rc.x, rc.tau
-    cfg_q, cfg_t = rc.cfg_q, rc.cfg_t
-    measure, actual, step_plant = plant.measure, plant.actuated_position, plant.step
+    measure, actual = plant.measure, plant.actuated_position
     # Without an encoder model the measured angles are the true ones: skip the copy.
     exact = getattr(plant, "encoder", False) is None
     platform = None if isinstance(plant, SimplifiedPlant) else plant.platform_position
@@ -243,11 +243,10 @@ def run_closed_loop(
     t_list: list[float] = t_ref.tolist()
     on_list: list[bool] = on.tolist()
     lim2 = lim * lim
-    every = max(1, n // 200)
     term_keys: tuple[str, ...] = ()
     rec_terms: list[Array] = []
     j = 0  # samples recorded
-    c = 0  # configurations recorded
+    end = PeriodEnd(plant, sc, on_list, t_list, substeps, cfg_every, rc.cfg_q, rc.cfg_t, progress)
     t0 = time.perf_counter()
     try:
         for k in range(n):
@@ -281,28 +280,17 @@ def run_closed_loop(
                 if platform is not None:
                     rec_x[j] = platform()
                 j += 1
-            if full is not None and k % cfg_every == 0:
-                cfg_q[c] = full.q
-                cfg_t[c] = t_list[k]
-                c += 1
-            if k == n - 1:
+            if not end(k, tau):
                 break
-            for _ in range(substeps):
-                step_plant(tau)
-            if on_list[k + 1] != payload_now:
-                payload_now = on_list[k + 1]
-                plant.set_payload(sc.payload if payload_now else None)
-            if progress is not None and (k + 1) % every == 0:
-                progress(k + 1, n)
     except SimulationDivergedError as exc:
-        part = finish(j, c, time.perf_counter() - t0)
+        part = finish(j, end.c, time.perf_counter() - t0)
         part.complete = False
         part.failure = exc.reason
         exc.partial = part
         raise
     except (SingularityError, AssemblyError) as exc:
-        raise _left_model(exc, finish(j, c, time.perf_counter() - t0), plant) from exc
-    return _finished(finish(j, c, time.perf_counter() - t0), progress, n, full)
+        raise _left_model(exc, finish(j, end.c, time.perf_counter() - t0), plant) from exc
+    return _finished(finish(j, end.c, time.perf_counter() - t0), progress, n, full)
 
 
 def _left_model(exc: Exception, part: RunResult, plant: Plant) -> SimulationDivergedError:
