@@ -366,13 +366,7 @@ def _outcome(
         config={"engine": BATCH, "case": p.config.to_dict()},
         params=p.params,
     )
-    if status == loop.DONE:
-        return Outcome(result, None, BATCH)
-    err = _stop_error(p, status, j, q_end, t_end)
-    result.complete = False
-    result.failure = err.reason
-    err.partial = result
-    return Outcome(result, err, BATCH)
+    return _ended(p, result, status, j, q_end, t_end)
 
 
 def _summary_outcome(
@@ -385,6 +379,19 @@ def _summary_outcome(
         trajectory=p.trajectory, control_dt=p.ref.dt, n_samples=j, t=p.ref.t, window=win,
         accumulators=acc.copy(), wall_time=wall, params=p.params,
     )  # fmt: skip
+    return _ended(p, result, status, j, q_end, t_end)
+
+
+def _ended(
+    p: _Prepared,
+    result: RunResult | summary.RunSummary,
+    status: int,
+    j: int,
+    q_end: Array,
+    t_end: float,
+) -> Outcome:
+    """The outcome of a case whose loop ended with ``status`` after j samples: complete, or
+    partial with the error that stopped it (the error holds the partial result)."""
     if status == loop.DONE:
         return Outcome(result, None, BATCH)
     err = _stop_error(p, status, j, q_end, t_end)
