@@ -408,6 +408,9 @@ class DaskEngine:
                 "distributed", "the dask engine", "pip install 'delta-pin[dask]'"
             ) from exc
         self._distributed = distributed
+        from distributed.comm.core import CommClosedError
+
+        self._comm_closed: type[Exception] = CommClosedError
         self.cluster: Any = None
         self.client: Any = None
         self._workers = 0
@@ -498,7 +501,12 @@ class DaskEngine:
                         f"the connection to it closed (the client is {self.client.status})"
                     )
                 if fut.status == "finished":
-                    result = fut.result()
+                    try:  # the result is fetched through the scheduler
+                        result = fut.result()
+                    except (OSError, self._comm_closed) as gone:
+                        raise self._gone(
+                            f"fetching a result failed: {type(gone).__name__}: {gone}"
+                        ) from gone
                 elif fut.status == "cancelled":
                     raise SweepEngineError(f"Dask cancelled the task of {item!r}")
                 else:  # KilledWorker (it killed its workers) or a failure outside the case
