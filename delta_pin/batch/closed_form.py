@@ -106,6 +106,7 @@ HELPERS = (
     "_chain",
     "_rows",
     "_states",
+    "position_into",
 )
 
 #: ``range`` here; ``numba.prange`` in the compiled batch kernels.
@@ -384,9 +385,12 @@ def _row(
     moment: tuple[float, float, float],
     grav: tuple[float, float, float],
 ) -> None:
-    """Row a of one body's terms: M_ac += m jv_a . jv_c + w_a . I_w w_c, c_a, G_a."""
-    m_out[a, 0] += mass * _dot(va, v0) + _dot(wa, iw0)
-    m_out[a, 1] += mass * _dot(va, v1) + _dot(wa, iw1)
+    """Row a of one body's terms: M_ac += m jv_a . jv_c + w_a . I_w w_c for c >= a (the upper
+    triangle: :func:`dynamics` mirrors it), c_a, G_a."""
+    if a == 0:
+        m_out[0, 0] += mass * _dot(va, v0) + _dot(wa, iw0)
+    if a <= 1:
+        m_out[a, 1] += mass * _dot(va, v1) + _dot(wa, iw1)
     m_out[a, 2] += mass * _dot(va, v2) + _dot(wa, iw2)
     b_out[a] += mass * _dot(va, ac) + _dot(wa, moment)
     g_out[a] -= mass * _dot(va, grav)
@@ -490,7 +494,12 @@ def platform_position(robot: np.ndarray, q: np.ndarray, x_out: np.ndarray) -> in
     three spheres' intersection below the base); the status (NaN on failure)."""
     if not (robot.shape[0] == ROBOT_SIZE and _vector(q) and _vector(x_out)):
         return SHAPE
-    zero = np.zeros(3)
+    return position_into(robot, q, np.zeros(3), x_out)
+
+
+def position_into(robot: np.ndarray, q: np.ndarray, zero: np.ndarray, x_out: np.ndarray) -> int:
+    """:func:`platform_position` (no shape check) with the caller's ``zero`` (3,) of zeros:
+    nothing allocated, for the loop's every control period."""
     status, x, _, _, _ = _kinematics(robot, q, zero)
     if status == NO_ASSEMBLY:
         x = (math.nan, math.nan, math.nan)
@@ -546,11 +555,11 @@ def dynamics(
         gr = robot[GRAVITY_AT + r]
         for a in range(3):
             jra = mr * jac[3 * r + a]
-            for c in range(3):
+            for c in range(a, 3):
                 m_out[a, c] += jra * jac[3 * r + c]
             b_out[a] += jra * djdq[r]
             g_out[a] -= jra * gr
-    # the mass matrix is symmetric by construction; make it so to the bit
+    # the bodies filled the upper triangle (the mass matrix is symmetric): mirror it
     for a in range(3):
         for c in range(a + 1, 3):
             m_out[c, a] = m_out[a, c]

@@ -138,12 +138,12 @@ def pid_torque(e: Array, de: Array, gains: Array, state: Array, out: Array, term
     """out = Kp e + Kd de + I [N m] after I += Ki dt e and the clamp to +-limit (``state``
     [:, 0] is I, updated in place); terms[0] the feedback, terms[1] I. Returns False,
     leaving I as it was, when I would not be finite (the controller's own check)."""
-    total = 0.0
-    new = np.empty(3)
-    for i in range(3):
-        new[i] = state[i, 0] + gains[2, i] * e[i]
-        total += new[i]
-    if not np.isfinite(total):
+    new = (
+        state[0, 0] + gains[2, 0] * e[0],
+        state[1, 0] + gains[2, 1] * e[1],
+        state[2, 0] + gains[2, 2] * e[2],
+    )
+    if not np.isfinite(new[0] + new[1] + new[2]):
         return False
     for i in range(3):
         v = min(max(new[i], -gains[3, i]), gains[3, i])
@@ -152,6 +152,14 @@ def pid_torque(e: Array, de: Array, gains: Array, state: Array, out: Array, term
         terms[0, i], terms[1, i] = fb, v
         out[i] = fb + v
     return True
+
+
+def _basis(coef: Array, p: int, r: int, k: int, xi: float) -> float:
+    """The active basis function r of piece p at its local coordinate xi (Horner)."""
+    v = 0.0
+    for d in range(k):
+        v = v * xi + coef[p, r, d]
+    return v
 
 
 def pdbsnn_torque(
@@ -171,36 +179,33 @@ def pdbsnn_torque(
     (Eq. 14, x = input_scale e), then one normalised LMS step of the weights ``w`` (3,
     n_basis) in place (Eq. 16, sigma_tilde = k_e e or the PD torque); terms[0] the feedback,
     terms[1] sigma_hat. Returns False, touching nothing, when the PD torque is not finite."""
-    fb = np.empty(3)
-    for i in range(3):
-        fb[i] = gains[0, i] * e[i] + gains[1, i] * de[i]
+    fb = (
+        gains[0, 0] * e[0] + gains[1, 0] * de[0],
+        gains[0, 1] * e[1] + gains[1, 1] * de[1],
+        gains[0, 2] * e[2] + gains[1, 2] * de[2],
+    )
     if not np.isfinite(fb[0] + fb[1] + fb[2]):
         return False
     k = coef.shape[1]
-    a = np.empty(k)
     gamma = gains[4, 0]
     for j in range(3):
         target = gains[3, j] * e[j] if gains[5, 0] == 1.0 else fb[j]
         x = gains[2, j] * e[j]
         p = np.searchsorted(knots, x, side="right")
         xi = (x - start[p]) * inv_h[p]
-        for r in range(k):
-            v = 0.0
-            for d in range(k):
-                v = v * xi + coef[p, r, d]
-            a[r] = v
         s = 0.0
         norm2 = 0.0
-        for r in range(k):
-            s += a[r] * w[j, active[p, r]]
-            norm2 += a[r] * a[r]
+        for r in range(k):  # a_r(x) by Horner, twice (before and after s): no array
+            a = _basis(coef, p, r, k, xi)
+            s += a * w[j, active[p, r]]
+            norm2 += a * a
         step = gamma * target / norm2
         for r in range(k):
-            w[j, active[p, r]] += step * a[r]
+            w[j, active[p, r]] += step * _basis(coef, p, r, k, xi)
         terms[0, j], terms[1, j] = fb[j], s
         out[j] = fb[j] + s
     return True
 
 
 #: The functions the batch loop compiles (in this order: each may call the ones before).
-HELPERS: tuple[str, ...] = ("pd_torque", "pid_torque", "pdbsnn_torque")
+HELPERS: tuple[str, ...] = ("pd_torque", "pid_torque", "_basis", "pdbsnn_torque")

@@ -44,6 +44,7 @@ from ..progress import say
 try:
     import numba
     from numba.core import event
+    from numba.core import options as numba_options
 except ImportError as _exc:  # numba missing: the sweeps fall back (docs/install.md)
     raise OptionalDependencyError(
         "numba", "the compiled batch engine", "pip install numba"
@@ -71,6 +72,22 @@ __all__ = [
 #: Written on stderr, once a process, when numba compiles (a disk cache miss).
 COMPILE_MESSAGE = "delta-pin: compiling the batch kernels (first use, cached on disk)..."
 
+#: The functions that neither allocate nor return an array: compiled without numba's runtime
+#: (``_nrt=False``), their array arguments borrowed from the caller instead of reference
+#: counted. numba's atomic increments and decrements on every array passed to an inlined
+#: helper were a sixth of a dynamics call and a quarter of a plant step (docs/batch.md).
+_BORROWING: dict[str, frozenset[str]] = {
+    cf.__name__: frozenset({"dynamics", "forward_dynamics_into", "position_into"}),
+    loop.__name__: frozenset({"friction_torque", "_acc", "full_rk4", "full_step",
+                              "simplified_code", "plant_period", "_run_one"}),
+    control.__name__: frozenset(control.HELPERS),
+    model_based.__name__: frozenset(model_based.HELPERS),
+    summary.__name__: frozenset({"accumulate"}),
+    simplified.__name__: frozenset(simplified.HELPERS),
+}  # fmt: skip
+#: numba's option for it (a CPU target option since numba 0.4x; without it, every function
+#: keeps the runtime: the same results, slower)
+_NRT_OPTION = hasattr(numba_options.DefaultOptions, "_nrt")
 _PARALLEL = frozenset({"dynamics_batch", "forward_dynamics_batch", "run_loop", "advance"})
 
 
@@ -136,8 +153,10 @@ def _compiled(
     g.__qualname__, g.__module__, g.__doc__ = f"{f.__qualname__}_{_DIGEST}", f.__module__, f.__doc__
     g.__annotations__ = {}
     inline: Literal["always", "never"] = "always" if name in _INLINE else "never"
+    borrows = _NRT_OPTION and name in _BORROWING.get(module.__name__, ())
+    options: dict[str, Any] = {"_nrt": False} if borrows else {}
     dispatcher: Callable[..., Any] = numba.njit(
-        cache=True, parallel=name in _PARALLEL, error_model="numpy", inline=inline
+        cache=True, parallel=name in _PARALLEL, error_model="numpy", inline=inline, **options
     )(g)
     space[name] = dispatcher
     _ours.add(id(dispatcher))

@@ -21,7 +21,7 @@ import math
 import numpy as np
 
 from . import simplified as sp
-from .closed_form import OK, forward_dynamics_into, platform_position
+from .closed_form import OK, forward_dynamics_into, position_into
 from .control import COMPUTED_TORQUE, PD, PD_BSNN, PID, pd_torque, pdbsnn_torque, pid_torque
 from .model_based import model_torque
 from .simplified import plant_step as simplified_step
@@ -368,90 +368,155 @@ def run_loop(
     """
     n_rob = q0.shape[0]
     for i in prange(n_rob):
-        q, dq = q0[i].copy(), np.zeros(3)
-        qm, dqm, e, de = np.empty(3), np.empty(3), np.empty(3), np.empty(3)
-        tau, terms, x = np.empty(3), np.zeros((2, 3)), np.empty(3)
-        r = ref_of[i]
-        n = n_periods[i]
-        loaded = on[i, 0]
-        side = 1 if loaded else 0
-        robot = robots[i, side]
-        pa = plants[i, side]
-        out9 = np.empty(9)
-        work = np.empty((19, 3))
-        lim2 = max_error[i] * max_error[i]
-        frictional = False
-        for j in range(6):
-            if fric[i, j] != 0.0:
-                frictional = True
-        code = RUNNING
-        t_plant, t_fail = 0.0, -1.0
-        k = 0
-        while k < n:
-            for j in range(3):
-                qm[j], dqm[j] = q[j], dq[j]
-                if noisy:
-                    qm[j] += noise_q[i, k, j]
-                    dqm[j] += noise_dq[i, k, j]
-                if resolution[i] > 0.0:
-                    qm[j] = np.round(qm[j] / resolution[i]) * resolution[i]
-            err = 0.0
-            for j in range(3):
-                d = ref_q[r, k, j] - q[j]
-                err += d * d
-            if not err <= lim2:
-                code = STATE if not math.isfinite(q[0] + q[1] + q[2]) else TRACKING
-                break
-            for j in range(3):
-                e[j] = ref_q[r, k, j] - qm[j]
-                de[j] = ref_dq[r, k, j] - dqm[j]
-            ok = True
-            if kind[i] == PD:
-                pd_torque(e, de, gains[i], tau, terms)
-            elif kind[i] == PID:
-                ok = pid_torque(e, de, gains[i], state[i], tau, terms)
-            elif kind[i] == PD_BSNN:
-                ok = pdbsnn_torque(e, de, gains[i], state[i], knots, start, inv_h, coef,
-                                   active, tau, terms)  # fmt: skip
-            elif model_torque(kind[i] == COMPUTED_TORQUE, gains[i], model[i], qm, dqm, e, de,
-                              ref_ddq[r, k], tau, terms) != OK:  # fmt: skip
-                code = KINEMATICS  # the controller's model left its kinematics
-                break
-            if not ok:
-                code = CONTROLLER
-                break
-            if not math.isfinite(tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]):
-                code = TORQUE
-                break
-            if plant_kind == FULL or summary:
-                platform_position(robot, q, x)
-            if summary:
-                accumulate(acc[i], ref_x[r, k], ref_q[r, k], q, x, tau, win[r], n_win[r], k)
-            else:
-                for j in range(3):
-                    rec_q[i, k, j], rec_qt[i, k, j], rec_dq[i, k, j] = qm[j], q[j], dqm[j]
-                    rec_tau[i, k, j], rec_x[i, k, j] = tau[j], x[j]
-                    rec_terms[i, k, 0, j], rec_terms[i, k, 1, j] = terms[0, j], terms[1, j]
-            k += 1
-            if k == n:
-                break
-            lo, hi, checked = q_range[i, 0], q_range[i, 1], q_range[i, 2] == 1.0
-            code, t_plant, t_fail = plant_period(
-                plant_kind, robot, pa, q, dq, tau, substeps[i], limit[i], fric[i], frictional,
-                dt[i], lo, hi, checked, work, out9, t_plant,
-            )  # fmt: skip
-            if code != RUNNING:
-                break
-            if on[i, k] != loaded:
-                loaded = on[i, k]
-                side = 1 if loaded else 0
-                robot = robots[i, side]
-                pa = plants[i, side]
-        n_done[i] = k
-        status[i] = DONE if code == RUNNING else code
+        scratch = np.zeros((40, 3))  # the robot's state, readings, errors, torques, work
+        scratch[0] = q0[i]  # the true angles (row 1, the velocities: zeros)
+        _run_one(
+            i, scratch, plant_kind, robots, plants, q0, ref_q, ref_dq, ref_of, n_periods, on,
+            dt, substeps, limit, fric, q_range, max_error, resolution, noisy, noise_q,
+            noise_dq, kind, gains, state, knots, start, inv_h, coef, active, rec_q, rec_qt,
+            rec_dq, rec_tau, rec_x, rec_terms, status, n_done, q_end, t_end, ref_ddq, model,
+            summary, ref_x, win, n_win, acc,
+        )  # fmt: skip
+
+
+def _run_one(
+    i: int,
+    scratch: np.ndarray,
+    plant_kind: int,
+    robots: np.ndarray,
+    plants: np.ndarray,
+    q0: np.ndarray,
+    ref_q: np.ndarray,
+    ref_dq: np.ndarray,
+    ref_of: np.ndarray,
+    n_periods: np.ndarray,
+    on: np.ndarray,
+    dt: np.ndarray,
+    substeps: np.ndarray,
+    limit: np.ndarray,
+    fric: np.ndarray,
+    q_range: np.ndarray,
+    max_error: np.ndarray,
+    resolution: np.ndarray,
+    noisy: bool,
+    noise_q: np.ndarray,
+    noise_dq: np.ndarray,
+    kind: np.ndarray,
+    gains: np.ndarray,
+    state: np.ndarray,
+    knots: np.ndarray,
+    start: np.ndarray,
+    inv_h: np.ndarray,
+    coef: np.ndarray,
+    active: np.ndarray,
+    rec_q: np.ndarray,
+    rec_qt: np.ndarray,
+    rec_dq: np.ndarray,
+    rec_tau: np.ndarray,
+    rec_x: np.ndarray,
+    rec_terms: np.ndarray,
+    status: np.ndarray,
+    n_done: np.ndarray,
+    q_end: np.ndarray,
+    t_end: np.ndarray,
+    ref_ddq: np.ndarray,
+    model: np.ndarray,
+    summary: bool,
+    ref_x: np.ndarray,
+    win: np.ndarray,
+    n_win: np.ndarray,
+    acc: np.ndarray,
+) -> None:
+    """Robot i of :func:`run_loop` (its arguments), in the robot's ``scratch`` (40, 3): rows
+    0-1 the true angles and velocities (q0[i] and zeros at the start), then the readings,
+    errors, torque, the controller's terms, X, the plant's and the model's work, zeros
+    (compiled without numba's runtime: no array here is reference counted, :mod:`.kernels`)."""
+    q, dq = scratch[0], scratch[1]
+    qm, dqm, e, de = scratch[2], scratch[3], scratch[4], scratch[5]
+    tau, terms, x = scratch[6], scratch[7:9], scratch[9]
+    out9 = scratch[10:13].reshape(9)
+    work = scratch[13:32]
+    mwork = scratch[32:39]
+    zero = scratch[39]
+    r = ref_of[i]
+    n = n_periods[i]
+    loaded = on[i, 0]
+    side = 1 if loaded else 0
+    robot = robots[i, side]
+    pa = plants[i, side]
+    lim2 = max_error[i] * max_error[i]
+    frictional = False
+    for j in range(6):
+        if fric[i, j] != 0.0:
+            frictional = True
+    code = RUNNING
+    t_plant, t_fail = 0.0, -1.0
+    k = 0
+    while k < n:
         for j in range(3):
-            q_end[i, j], q_end[i, 3 + j] = q[j], dq[j]
-        t_end[i] = t_fail if t_fail >= 0.0 else t_plant
+            qm[j], dqm[j] = q[j], dq[j]
+            if noisy:
+                qm[j] += noise_q[i, k, j]
+                dqm[j] += noise_dq[i, k, j]
+            if resolution[i] > 0.0:
+                qm[j] = np.round(qm[j] / resolution[i]) * resolution[i]
+        err = 0.0
+        for j in range(3):
+            d = ref_q[r, k, j] - q[j]
+            err += d * d
+        if not err <= lim2:
+            code = STATE if not math.isfinite(q[0] + q[1] + q[2]) else TRACKING
+            break
+        for j in range(3):
+            e[j] = ref_q[r, k, j] - qm[j]
+            de[j] = ref_dq[r, k, j] - dqm[j]
+        ok = True
+        if kind[i] == PD:
+            pd_torque(e, de, gains[i], tau, terms)
+        elif kind[i] == PID:
+            ok = pid_torque(e, de, gains[i], state[i], tau, terms)
+        elif kind[i] == PD_BSNN:
+            ok = pdbsnn_torque(e, de, gains[i], state[i], knots, start, inv_h, coef,
+                               active, tau, terms)  # fmt: skip
+        elif model_torque(kind[i] == COMPUTED_TORQUE, gains[i], model[i], qm, dqm, e, de,
+                          ref_ddq[r, k], tau, terms, mwork) != OK:  # fmt: skip
+            code = KINEMATICS  # the controller's model left its kinematics
+            break
+        if not ok:
+            code = CONTROLLER
+            break
+        if not math.isfinite(tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]):
+            code = TORQUE
+            break
+        if plant_kind == FULL or summary:
+            position_into(robot, q, zero, x)
+        if summary:
+            accumulate(acc[i], ref_x[r, k], ref_q[r, k], q, x, tau, win[r], n_win[r], k)
+        else:
+            for j in range(3):
+                rec_q[i, k, j], rec_qt[i, k, j], rec_dq[i, k, j] = qm[j], q[j], dqm[j]
+                rec_tau[i, k, j], rec_x[i, k, j] = tau[j], x[j]
+                rec_terms[i, k, 0, j], rec_terms[i, k, 1, j] = terms[0, j], terms[1, j]
+        k += 1
+        if k == n:
+            break
+        lo, hi, checked = q_range[i, 0], q_range[i, 1], q_range[i, 2] == 1.0
+        code, t_plant, t_fail = plant_period(
+            plant_kind, robot, pa, q, dq, tau, substeps[i], limit[i], fric[i], frictional,
+            dt[i], lo, hi, checked, work, out9, t_plant,
+        )  # fmt: skip
+        if code != RUNNING:
+            break
+        if on[i, k] != loaded:
+            loaded = on[i, k]
+            side = 1 if loaded else 0
+            robot = robots[i, side]
+            pa = plants[i, side]
+    n_done[i] = k
+    status[i] = DONE if code == RUNNING else code
+    for j in range(3):
+        q_end[i, j], q_end[i, 3 + j] = q[j], dq[j]
+    t_end[i] = t_fail if t_fail >= 0.0 else t_plant
 
 
 #: ``range`` here; ``numba.prange`` in the compiled loop.
@@ -460,5 +525,5 @@ prange = range
 #: The functions :mod:`.kernels` compiles, in order (each may call the ones before).
 HELPERS: tuple[str, ...] = (
     "friction_torque", "_acc", "full_rk4", "full_step", "simplified_code", "plant_period",
-    "advance", "run_loop",
+    "_run_one", "advance", "run_loop",
 )  # fmt: skip

@@ -3,7 +3,7 @@ compiled leaves for the batch engine, on either model a case may give them: the 
 (Eq. 12, :class:`~delta_pin.dynamics.PaperModel`, through
 :func:`~delta_pin.batch.simplified.model_terms` and ``model_gravity``) or the full closed
 loop's (:class:`~delta_pin.dynamics.FullModel`, through
-:func:`~delta_pin.batch.closed_form.dynamics` and ``gravity``), one robot per call, plain
+:func:`~delta_pin.batch.closed_form.dynamics`), one robot per call, plain
 arrays in and out. The model, its robot and the payload it assumes are read off the
 controller object (:func:`model_array`), never retyped.
 
@@ -24,7 +24,7 @@ import numpy as np
 
 from ..errors import InvalidParameterError
 from ..typing import Array
-from .closed_form import OK, ROBOT_SIZE, dynamics, gravity
+from .closed_form import OK, ROBOT_SIZE, dynamics
 from .simplified import PAPER_SIZE, model_gravity, model_terms, paper_array
 
 __all__ = [
@@ -77,6 +77,7 @@ def model_torque(
     ddq_d: Array,
     out: Array,
     terms: Array,
+    work: Array,
 ) -> int:
     """The torque [N m] (3,) of PD + gravity (``computed`` False: Kp e + Kd de + G(q)) or of
     computed torque (True: M(q) (ddq_d + Kp e + Kd de) + C(q, dq) dq + G(q), Eq. 12) at the
@@ -85,15 +86,20 @@ def model_torque(
     the model's term (G, or M ddq_d + C dq + G). ``gains`` (6, 3): Kp, Kd ([N m/rad],
     [N m s/rad] for PD + gravity; [1/s^2], [1/s] for computed torque), row 2 the model's
     code; ``model`` its array (:func:`model_array`). Returns the model's status (OK, 0; else
-    the state left its kinematics, and nothing is written)."""
-    fb = np.empty(3)
-    for i in range(3):
-        fb[i] = gains[0, i] * e[i] + gains[1, i] * de[i]
+    the state left its kinematics, and nothing is written). ``work`` (7, 3): the scratch
+    (nothing is allocated)."""
+    fb = (
+        gains[0, 0] * e[0] + gains[1, 0] * de[0],
+        gains[0, 1] * e[1] + gains[1, 1] * de[1],
+        gains[0, 2] * e[2] + gains[1, 2] * de[2],
+    )
     full = gains[2, 0] == MODEL_FULL
+    m, c, g, x, mid = work[0:3], work[3], work[4], work[5], work[6]
     if not computed:
-        g = np.empty(3)
         if full:
-            status = gravity(model, q, g)
+            for i in range(3):
+                mid[i] = 0.0
+            status = dynamics(model, q, mid, m, c, g, x)  # gravity(): dq = 0
             if status != OK:
                 return status
         else:
@@ -105,10 +111,7 @@ def model_torque(
             terms[0, i], terms[1, i] = fb[i], g[i]
             out[i] = fb[i] + g[i]
         return OK
-    m = np.empty((3, 3))
-    mid = np.empty(3)
     if full:
-        c, g, x = np.empty(3), np.empty(3), np.empty(3)
         status = dynamics(model, q, dq, m, c, g, x)
         if status != OK:
             return status

@@ -100,7 +100,7 @@ def run_kernel(ctrl: Any, s: State, jit: bool) -> tuple[int, np.ndarray]:
     out, terms = np.full(3, 7.0), np.full((2, 3), 7.0)
     status = kernel("model_torque", jit)(
         ctrl.name == "computed-torque", arr.gains, arr.model, q, dq, qd - q, dqd - dq, ddqd,
-        out, terms,
+        out, terms, np.full((7, 3), 7.0),
     )  # fmt: skip
     return status, np.concatenate([out, terms.ravel()])
 
