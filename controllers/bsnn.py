@@ -76,7 +76,7 @@ class BSNN:
             least 2. Default Table III: -1.5, -1.2, ..., 1.5.
         order: K, 1 to 4 (Eq. 15). Default :data:`ORDER_DEFAULT` = 3.
         gamma: learning rate of Eq. 16, in (0, 2) (where the normalised LMS step shrinks
-            the error, by |1 - gamma|). Default Table III: 0.53.
+            the error, by ``|1 - gamma|``). Default Table III: 0.53.
         n_networks: number of independent networks (joints). Default 3.
 
     Attributes:

@@ -60,7 +60,7 @@ def clamped_knot_vector(knots: ArrayLike, order: int) -> Array:
 
 def bspline_basis(x: ArrayLike, knots: ArrayLike, order: int) -> Array:
     """All B-spline basis functions of order K (degree K - 1) at x, by the Cox-de Boor
-    recursion over :func:`clamped_knot_vector` (Eq. 15; terms with a zero denominator are 0):
+    recursion over :func:`clamped_knot_vector` (Eq. 15; terms with a zero denominator are 0)::
 
         a_1^j(x) = 1 on the j-th knot interval, 0 elsewhere;
         a_K^j(x) = (x - lambda_{j-K}) / (lambda_{j-1} - lambda_{j-K}) a_{K-1}^{j-1}(x)

@@ -119,7 +119,7 @@ class DeltaParameters:
     bounds, :data:`BOUNDS` (lengths 1 mm to 100 m, masses 1 mg to 10 t, inertias up to
     1e8 kg m^2, q_min in [-pi, 0), q_max in (0, pi], g in [0, 1000] m/s^2), and the
     robot must exist: L_c in (0, L], I_arm >= m_a L_c^2, rod_radius < rod_spacing / 2,
-    |Rb + L - Rp| < l (the home pose, arms horizontal, assembles with the platform
+    ``|Rb + L - Rp|`` < l (the home pose, arms horizontal, assembles with the platform
     below the base) and both singularity measures of the home pose >= ``HOME_MIN_MEASURE``.
     Anything else raises :class:`~delta_pin.errors.InvalidParameterError` naming the field
     (an unknown keyword names the valid ones).

@@ -307,10 +307,10 @@ class Metrics:
     Attributes:
         rmse_cartesian_cm: Eq. 19 [cm].
         rmse_joint_deg: Eq. 20 over the three joints [deg].
-        max_cartesian_error_cm: max_k |e_x(k)| [cm].
-        max_joint_error_deg: max_k |e_qi(k)| per joint [deg], 3 values.
+        max_cartesian_error_cm: max_k ``|e_x(k)|`` [cm].
+        max_joint_error_deg: max_k ``|e_qi(k)|`` per joint [deg], 3 values.
         torque_rms: RMS torque per joint [N m], 3 values (``None`` without torques).
-        torque_max: max_k |tau_i(k)| per joint [N m], 3 values (``None`` without torques).
+        torque_max: max_k ``|tau_i(k)|`` per joint [N m], 3 values (``None`` without torques).
         steady_state: one :class:`RestError` per rest.
         settling: one :class:`Settling` per move.
         duration: t[-1] - t[0] [s].

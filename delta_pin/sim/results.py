@@ -44,7 +44,9 @@ def run_name(plant: str, scenario: int | Scenario, controller: str) -> str:
 class RunResult:
     """One closed-loop run, sampled every ``record_every`` control periods.
 
-    Time series (N samples, SI units):
+    The time series hold N samples each, in SI units.
+
+    Time series:
         t: times [s], (N,).
         q: measured actuated angles [rad] (what the controller saw), (N, 3).
         q_true: true actuated angles [rad], (N, 3) (equal to ``q`` without encoder model).
@@ -58,7 +60,8 @@ class RunResult:
             "compensation"), each (N, 3).
         payload: whether the payload is on the platform, (N,) bool.
 
-    Full configurations (full plant only, every ``config_every`` control periods):
+    Full configurations:
+        Full plant only, every ``config_every`` control periods.
         t_config: [s], (M,); q_config: (M, nq) (``None`` for the simplified plant,
         whose configurations :meth:`configurations` assembles on demand).
 

@@ -129,7 +129,7 @@ def run_closed_loop(
         duration: simulated time [s] (default: the trajectory's; after its end the
             reference holds the final point).
         name: the result's file-name stem (default :func:`run_name`).
-        max_error: divergence threshold on the norm |q_d - q| over the three joints
+        max_error: divergence threshold on the norm ``|q_d - q|`` over the three joints
             [rad]; ``None``: none.
         config_every: for the full plant, keep its full configuration every so many
             control periods (for the Meshcat playback).

@@ -213,5 +213,5 @@ class TimedSegment:
 
     @property
     def distance(self) -> float:
-        """Straight-line length |x_end - x_start| [m] (0 for a rest)."""
+        """Straight-line length ``|x_end - x_start|`` [m] (0 for a rest)."""
         return float(math.dist(self.x_end, self.x_start))
