@@ -1,14 +1,21 @@
-"""The README's compatibility table ("The Delta in other tools"): every row that says
-something works names a test, and every test it names exists (a file, and the function
-when one is named), so that the table cannot claim what no test checks."""
+"""The compatibility table (docs/tools.toml, which scripts/tables.py writes into
+docs/other-tools.md and the README): every row that says something works names a test, and
+every test it names exists (a file, and the function when one is named), so that the table
+cannot claim what no test checks."""
 
 from __future__ import annotations
 
 import re
+import sys
 from pathlib import Path
 
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
 ROOT = Path(__file__).resolve().parent.parent
-README = (ROOT / "README.md").read_text(encoding="utf-8")
+TOOLS = ROOT / "docs" / "tools.toml"
 #: The tools the table must cover (issue 20), as their rows name them.
 REQUIRED = (
     "Pinocchio 4.0",
@@ -27,16 +34,21 @@ NOT_RUN = ("not ", "nothing", "installs; nothing")
 
 
 def _rows() -> list[list[str]]:
-    section = README.split("## The Delta in other tools\n", 1)[1].split("\n### ", 1)[0]
-    lines = [ln for ln in section.splitlines() if ln.startswith("| ")]
-    header = [c.strip() for c in lines[0].strip("|").split("|")]
-    assert header == ["tool", "version", "works (measured)", "tested by", "fails, and why",
-                      "upstream"], header  # fmt: skip
     rows = []
-    for line in lines[1:]:
-        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line.strip().strip("|"))]
-        assert len(cells) == len(header), line
-        rows.append(cells)
+    for tool in tomllib.loads(TOOLS.read_text(encoding="utf-8"))["tool"]:
+        assert set(tool) <= {"tool", "version", "short", "works", "tested_by", "fails",
+                             "upstream"}, tool  # fmt: skip
+        tested_by = ", ".join(tool.get("tested_by", []))
+        rows.append(
+            [
+                tool["tool"],
+                tool["version"],
+                tool["works"],
+                tested_by,
+                tool.get("fails", ""),
+                tool.get("upstream", ""),
+            ]
+        )
     return rows
 
 

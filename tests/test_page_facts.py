@@ -1,31 +1,28 @@
-"""Figures the README states about the two dynamics models, computed here from the models.
+"""Figures the pages state about the two dynamics models, computed here from the models.
 
-Each test reads the sentence from README.md and recomputes the figure it states, so that
-neither can change without the other.
+Each test reads the sentence from its page (docs/reproducing.md, docs/dynamics.md) and
+recomputes the figure it states, so that neither can change without the other.
 """
 
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
+from pages import flat, page
 
 from delta_pin import PaperModel, compare_models, default_cycle
 from delta_pin import kinematics as kin
 from delta_pin.dynamics import FullPlant
 
-README = (Path(__file__).resolve().parent.parent / "README.md").read_text()
-
-
-def _flat(text: str) -> str:
-    return re.sub(r"\s+", " ", text)
+REPRODUCING = page("reproducing.md")
+DYNAMICS = page("dynamics.md")
 
 
 def test_gravity_load_on_the_default_cycle_is_as_stated() -> None:
-    m = re.search(r"gravity needs ([\d.]+) to ([\d.]+) N m per motor", _flat(README))
-    assert m, "the README no longer states the gravity load"
+    m = re.search(r"gravity needs ([\d.]+) to ([\d.]+) N m per motor", flat(REPRODUCING))
+    assert m, "docs/reproducing.md no longer states the gravity load"
     traj = default_cycle()
     x, _, _ = traj.sample(np.arange(0.0, traj.duration, 1e-3))
     g = np.abs(PaperModel().gravity(kin.inverse_kinematics(x), 0.0))
@@ -33,10 +30,10 @@ def test_gravity_load_on_the_default_cycle_is_as_stated() -> None:
 
 
 def test_distributed_mass_matrix_is_smaller_than_the_papers_by_the_stated_range() -> None:
-    text = _flat(README)
+    text = flat(DYNAMICS)
     assert "the distributed M(q) is *smaller* than the paper's everywhere" in text
     m = re.search(r"\*smaller\*.*? by (\d+) to (\d+) % \(relative Frobenius", text)
-    assert m, "the README no longer states the range"
+    assert m, "docs/dynamics.md no longer states the range"
     q = kin.inverse_kinematics(kin.sample_workspace(300, seed=0))
     paper = PaperModel().mass_matrix(q, 0.0)
     plant = FullPlant(mass_model="distributed")
@@ -51,9 +48,9 @@ def test_the_comparison_table_states_what_compare_models_computes() -> None:
     row = re.search(
         r"\| `distributed` \| up to ([\d.]+) N m \((\d+) % of the peak\) \| "
         r"(\d+) % to (\d+) % \(mean (\d+) %\) \|",
-        README,
+        DYNAMICS,
     )
-    assert row, "the README's comparison table changed shape"
+    assert row, "docs/dynamics.md's comparison table changed shape"
     s = compare_models().summary
     tau, mass = s["torque_along_path_N_m"], s["mass_matrix_kg_m2"]
     assert f"{tau['max']:.2f}" == row.group(1)

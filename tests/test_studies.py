@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import json
 import os
-import re
 import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
+from pages import flat, page
 
 from delta_pin.sweep import example_spec, load_spec, plan_cases
 
@@ -103,91 +103,15 @@ def test_robustness_statistics() -> None:
     assert s["p5"] < s["median"] < s["p95"] < s["max"] == max(values)
 
 
-# --- the README quotes the reports (docs/studies/*.json) --------------------------------
+# --- the study pages quote the reports (docs/studies/*.json) ------------------------------
+# (their summary tables are written from the reports by scripts/tables.py, tests/test_docs.py)
 
-README = (ROOT / "README.md").read_text()
 DOCS = ROOT / "docs" / "studies"
 
 
-def _section(title: str) -> str:
-    return README.split(f"### {title}", 1)[1].split("\n### ", 1)[0].split("\n## ", 1)[0]
-
-
-def _rows(section: str, first: str) -> list[list[str]]:
-    """The cells of the Markdown table whose header starts with ``first``."""
-    block = section.split(f"| {first} |", 1)[1].split("\n\n", 1)[0]
-    return [
-        [c.strip() for c in line.strip().strip("|").split("|")]
-        for line in block.splitlines()[2:]
-        if line.startswith("|")
-    ]
-
-
-def _same(cell: str, value: float) -> bool:
-    """The printed number equals ``value`` to the digits printed."""
-    text = cell.strip().strip("%*() ").split()[0].rstrip("%")
-    decimals = len(text.split(".")[1]) if "." in text else 0
-    return abs(float(text) - value) <= 0.51 * 10.0**-decimals
-
-
-def test_readme_study_1_table_is_the_report() -> None:
-    data = json.loads((DOCS / "speed.json").read_text())
-    rows = _rows(_section("Study 1: where the simplified model breaks"), "s")
-    assert [r[0] for r in rows] == ["1", "2", "3", "4", "5", "6"]
-    for r in rows:
-        gap = data["model_gap"][f"s1/{r[0]}"]
-        assert _same(r[1], gap["peak_acceleration_m_s2"])
-        value, pct = r[2].split(" ", 1)
-        assert _same(value, gap["gap_N_m"]) and _same(pct.strip("()"), gap["gap_relative_percent"])
-        for cell, c in zip(r[3:], ["PD", "PD + BSNN", "PID", "CT-paper", "CT-full"], strict=True):
-            assert _same(cell, data["tracking"][f"s1/{r[0]}/{c}"]["rmse"]), (r, c)
-
-
-def test_readme_study_2_table_is_the_report() -> None:
-    data = json.loads((DOCS / "robustness.json").read_text())
-    rows = _rows(_section("Study 2: robustness, Monte Carlo"), "controller")
-    assert {r[0] for r in rows} == set(data)
-    for name, cases, diverged, rmse, rest in rows:
-        d = data[name]
-        assert int(cases) == d["cases"]
-        assert int(diverged) == d["diverged"] + d["errors"]  # neither an ok run
-        median, spread = rmse.split(" ", 1)
-        lo, hi = spread.strip("()").split("-")
-        s = d["rmse_joint_deg"]
-        assert _same(median, s["median"]) and _same(lo, s["p5"]) and _same(hi, s["p95"])
-        med, top = rest.split(" / ")
-        w = d["worst_rest_error_deg"]
-        assert _same(med, w["median"]) and _same(top, w["max"])
-
-
-def test_readme_study_3_table_is_the_report() -> None:
-    data = json.loads((DOCS / "scenario2.json").read_text())
-    rows = _rows(_section("Study 3: the reading of scenario 2"), "full plant")
-    checked = 0
-    for r in rows:
-        name = r[0].split("`")[1] if "`" in r[0] else r[0]
-        keys = (
-            [f"full/random (seed {k})" for k in (1, 2, 3)]
-            if name == "random"
-            else [f"full/{name}"]
-            if f"full/{name}" in data
-            else []
-        )
-        for i, key in enumerate(keys):
-            d = data[key]
-            cells = [c.split(" / ")[i] if " / " in c else c for c in r[1:]]
-            assert _same(cells[0], 100 * d["load_fraction"])
-            assert _same(cells[1], d["pd_rmse_joint_deg"])
-            assert _same(cells[2], d["pd_ratio_to_scenario1"])
-            assert _same(cells[3], d["improvement_joint_percent"])
-            assert _same(cells[4], d["improvement_cartesian_percent"])
-            checked += 1
-    assert checked == 10  # scenario 1, six schedules, three random seeds
-
-
-def test_readme_study_4_figures_are_the_report() -> None:
+def test_study_4_page_figures_are_the_report() -> None:
     data = json.loads((DOCS / "border.json").read_text())
-    text = re.sub(r"\s+", " ", _section("Study 4: the BSNN's stability border"))
+    text = flat(page("studies/study4-border.md"))
     routh, discrete = (
         data["predicted_border_gamma_ke_routh"],
         data["predicted_border_gamma_ke_discrete"],

@@ -96,7 +96,7 @@ def report(rows: Sequence[Row], out: Path) -> dict[str, Any]:
                 f"{PAPER_IMPROVEMENT[1]} %",
             ]
         )
-        lines.append(f"### {plant} plant\n")
+        lines.append(f"## {plant} plant\n")
         lines.append(
             table(
                 [
@@ -129,7 +129,7 @@ def report(rows: Sequence[Row], out: Path) -> dict[str, Any]:
 
 def _answer(summary: dict[str, Any], plants: list[str]) -> str:
     """The schedules closest to the paper, by improvement and by PD's scenario-2 increase."""
-    out = ["### Closest to the paper\n"]
+    out = ["## Closest to the paper\n"]
     target_ratio = PAPER[2]["pd"][0] / PAPER[1]["pd"][0]
     for plant in plants:
         s2 = {k.split("/", 1)[1]: v for k, v in summary.items() if k.startswith(plant + "/")}

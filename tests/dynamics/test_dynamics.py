@@ -92,7 +92,7 @@ def test_distributed_plant_differs_from_the_paper_in_inertia_only(
     g_diff = max(_rel(distributed.reduced_gravity(qq), PM.gravity(qq)) for qq in q[:100])
     assert g_diff <= 1e-9
     m_diff = max(_rel(distributed.reduced_mass_matrix(qq), PM.mass_matrix(qq)) for qq in q[:100])
-    assert 0.10 < m_diff < 0.25  # the README's 13 to 21 %
+    assert 0.10 < m_diff < 0.25  # docs/dynamics.md's 13 to 21 %
     tau_diff = max(
         _rel(
             distributed.inverse_dynamics(q[k], dq[k], ddq[k])[0],

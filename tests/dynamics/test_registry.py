@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import inspect
-import re
 import sys
 from pathlib import Path
 
 import pytest
+from pages import flat, section
 
 import delta_pin
 from delta_pin.dynamics import FullPlant, SimplifiedPlant
@@ -117,10 +117,6 @@ def test_default_plant_dt_divides_the_period() -> None:
         default_plant_dt(0.0)
 
 
-def test_readme_lists_the_registry() -> None:
-    readme = (ROOT / "README.md").read_text()
-    start = readme.index("### One case: the plants and the loop")
-    section = readme[start : readme.index("\n#", start + 4)]
-    rows = re.findall(r"^\| `([\w-]+)` \| (.+) \|$", section, re.MULTILINE)
-    assert rows == [(e.name, e.help) for e in PLANTS.values()]
-    assert f"`max_error` ({DEFAULT_MAX_ERROR:g} rad" in " ".join(section.split())
+def test_the_page_states_the_loops_divergence_threshold() -> None:
+    text = flat(section("reproducing.md", "One case: the plants and the loop"))
+    assert f"`max_error` ({DEFAULT_MAX_ERROR:g} rad" in text

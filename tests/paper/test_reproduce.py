@@ -203,20 +203,19 @@ def test_study_writes_its_tables(tmp_path: Path) -> None:
 
 
 @pytest.mark.slow
-def test_readme_table_is_what_reproduce_prints(rep: Reproduction) -> None:
-    """The README's simplified-plant rows are this run's figures, at their printed precision
-    (a change of defaults that moves them must update the README)."""
-    import re
+def test_the_committed_results_are_what_reproduce_computes(rep: Reproduction) -> None:
+    """docs/results/reproduce.json, from which scripts/tables.py writes Tables IV and V beside
+    the paper's, holds this run's simplified-plant figures at the precision the table prints
+    (a change of defaults that moves them must rerun reproduce and import its results)."""
+    import json
 
-    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
-    names = {"PD": "pd", "PD + BSNN": "pd-bsnn"}
-    row = re.compile(
-        r"^\| simplified \| (\d) \| (PD|PD \+ BSNN) \| ([\d.]+) \([\d.]+\) \|[^|]*\| ([\d.]+) ",
-        re.MULTILINE,
-    )
-    found = row.findall(readme)
-    assert len(found) == 4, found
-    for scenario, ctrl, rmse_c, rmse_j in found:
-        m = rep.results[("simplified", int(scenario), names[ctrl])].metrics
-        assert f"{m.rmse_cartesian_cm:.4f}" == rmse_c, (scenario, ctrl)
-        assert f"{m.rmse_joint_deg:.4f}" == rmse_j, (scenario, ctrl)
+    path = Path(__file__).resolve().parents[2] / "docs" / "results" / "reproduce.json"
+    tables = json.loads(path.read_text())["tables"]["simplified"]
+    checked = 0
+    for scenario, rows in tables.items():
+        for row in rows:
+            m = rep.results[("simplified", int(scenario), row["controller"])].metrics
+            assert f"{m.rmse_cartesian_cm:.4f}" == f"{row['rmse_c_cm']:.4f}", row
+            assert f"{m.rmse_joint_deg:.4f}" == f"{row['rmse_j_deg']:.4f}", row
+            checked += 1
+    assert checked == 4

@@ -200,7 +200,7 @@ def test_sample_workspace_gives_up_naming_the_condition() -> None:
         kin.sample_workspace(10, margin=0.999)
     assert info.value.name == "margin"
     assert "262144 candidates" in str(info.value)
-    assert "was 0.984" in str(info.value)  # the README's figure: the deepest point found
+    assert "was 0.984" in str(info.value)  # docs/kinematics.md's figure: the deepest point
     with pytest.raises(InvalidParameterError) as info:
         kin.sample_workspace(10, margin=0.0, min_measure=0.99)
     assert info.value.name == "min_measure" and "0.756" in str(info.value)

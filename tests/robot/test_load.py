@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 import pytest
+from pages import snippet
 from pinocchio.robot_wrapper import RobotWrapper
 
 import delta_pin
@@ -126,16 +127,9 @@ def test_mujoco_refuses_the_urdf_without_the_extension(tmp_path: Path) -> None:
         mujoco.MjModel.from_xml_string(bare)
 
 
-def _snippet(name: str) -> str:
-    text = (Path(__file__).resolve().parents[2] / "README.md").read_text()
-    match = re.search(rf"<!-- snippet: {name} -->\s*```python\n(.*?)```", text, re.DOTALL)
-    assert match, f"README.md lost its {name} snippet"
-    return match.group(1)
-
-
 def test_readme_load_snippet_holds_what_it_says() -> None:
     namespace: dict[str, object] = {}
-    exec(compile(_snippet("load"), "README.md", "exec"), namespace)  # noqa: S102
+    exec(compile(snippet("load"), "README.md", "exec"), namespace)  # noqa: S102
     robot = namespace["robot"]
     assert isinstance(robot, RobotWrapper)
     assert len(namespace["constraints"]) == 6 == len(namespace["datas"])  # type: ignore[arg-type]
@@ -147,7 +141,7 @@ def test_readme_load_snippet_holds_what_it_says() -> None:
 
 def test_readme_inverse_dynamics_snippet_carries_platform_and_payload() -> None:
     namespace: dict[str, object] = {}
-    exec(compile(_snippet("inverse-dynamics"), "README.md", "exec"), namespace)  # noqa: S102
+    exec(compile(snippet("inverse-dynamics", "model.md"), "docs/model.md", "exec"), namespace)  # noqa: S102
     held, p = namespace["held"], DeltaParameters.paper()
     total = held.closure_forces.sum(axis=0)  # type: ignore[attr-defined]
     np.testing.assert_allclose(total, [0.0, 0.0, (p.m_p + 1.0) * p.g], atol=1e-9)

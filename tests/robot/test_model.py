@@ -4,12 +4,12 @@ assembled configurations are closed, and the model files ship with the package."
 from __future__ import annotations
 
 import dataclasses
-import re
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 import pytest
+from pages import snippet
 
 from delta_pin import kinematics as kin
 from delta_pin.errors import (
@@ -86,17 +86,12 @@ def test_inertias_match_table_ii(dm: DeltaModel) -> None:
     assert pin.computeTotalMass(lumped) == pytest.approx(pin.computeTotalMass(m), rel=1e-8)
 
 
-README_SNIPPET = re.compile(r"<!-- snippet: load-pinocchio -->\s*```python\n(.*?)```", re.DOTALL)
-
-
-def test_readme_snippet_closes_the_loops_verbatim(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The README's plain-Pinocchio snippet, run as written from the repository root."""
-    text = (ROOT / "README.md").read_text()
-    match = README_SNIPPET.search(text)
-    assert match, "README.md lost its load-pinocchio snippet"
+def test_model_page_snippet_closes_the_loops_verbatim(monkeypatch: pytest.MonkeyPatch) -> None:
+    """docs/model.md's plain-Pinocchio snippet, run as written from the repository root."""
+    code = snippet("load-pinocchio", "model.md")
     monkeypatch.chdir(ROOT)
     namespace: dict[str, object] = {}
-    exec(compile(match.group(1), "README.md", "exec"), namespace)  # noqa: S102
+    exec(compile(code, "docs/model.md", "exec"), namespace)  # noqa: S102
     model, data = namespace["model"], namespace["data"]
     constraints, q = namespace["constraints"], namespace["q"]
     a = np.asarray(namespace["a"])
@@ -111,12 +106,9 @@ def test_readme_snippet_closes_the_loops_verbatim(monkeypatch: pytest.MonkeyPatc
 
 
 def test_readme_api_snippet_runs(monkeypatch: pytest.MonkeyPatch) -> None:
-    text = (ROOT / "README.md").read_text()
-    match = re.search(r"<!-- snippet: api -->\s*```python\n(.*?)```", text, re.DOTALL)
-    assert match, "README.md lost its api snippet"
     monkeypatch.chdir(ROOT)
     namespace: dict[str, object] = {}
-    exec(compile(match.group(1), "README.md", "exec"), namespace)  # noqa: S102
+    exec(compile(snippet("api"), "README.md", "exec"), namespace)  # noqa: S102
     metrics = namespace["result"].metrics  # type: ignore[attr-defined]
     assert 0.0 < metrics.rmse_joint_deg < 0.1
 

@@ -28,15 +28,6 @@ ROOT = Path(__file__).resolve().parents[2]
 P = DeltaParameters.paper()
 
 
-def test_readme_table_of_bounds_is_the_code() -> None:
-    text = (ROOT / "README.md").read_text(encoding="utf-8")
-    rows = [line for line in text.splitlines() if line.strip().startswith("| `")]
-    for name in BOUNDS:
-        mine = [r for r in rows if f"`{name}`" in r.split("|")[1]]
-        assert len(mine) == 1, f"the README's table of bounds has no single row for {name}"
-        assert bound_text(name) in mine[0].split("|")[2], (name, mine[0], bound_text(name))
-
-
 @pytest.mark.parametrize("name", list(BOUNDS))
 def test_just_outside_the_bounds_is_refused_naming_the_field(name: str) -> None:
     lo, hi, unit = BOUNDS[name]

@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import re
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
+from pages import flat, page
 
 import controllers as ctl
 from delta_pin.dynamics import SimplifiedPlant
@@ -178,12 +178,12 @@ def test_the_longest_period_allowed_runs_and_tracks() -> None:
     assert np.ptp(res.q_desired[:, 0]) > 0.0  # the move was commanded
 
 
-def test_the_readme_states_the_limit_and_the_rule() -> None:
-    text = " ".join((Path(__file__).resolve().parents[2] / "README.md").read_text().split())
+def test_the_page_states_the_limit_and_the_rule() -> None:
+    text = flat(page("reproducing.md"))
     m = re.search(
         r"under a limit, (\d+) GiB by default \(about (\d+) minutes of a run at 1 kHz", text
     )
-    assert m, "the README no longer states the memory limit"
+    assert m, "docs/reproducing.md no longer states the memory limit"
     assert int(m.group(1)) * 1024**3 == MAX_BYTES
     assert int(m.group(2)) == round(MAX_BYTES / RUN_BYTES / 1000.0 / 60.0)
     assert f"at least {MIN_PERIODS_PER_SEGMENT} control periods" in text

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from pages import flat, page
 
 from delta_pin.errors import InvalidParameterError, RunFileError
 from delta_pin.sim.runfile import KEYS, MAX_BYTES, RunRecord
@@ -365,17 +366,14 @@ def test_random_key_sets_dtypes_and_shapes(
         np.testing.assert_array_equal(rec.q, arrays["q"].astype(float))
 
 
-def test_the_readmes_size_limit_is_the_loaders(tmp_path: Path) -> None:
-    readme = Path(__file__).resolve().parents[2] / "README.md"
-    if not readme.is_file():
-        pytest.skip("README.md is not in this tree (installed package)")
-    text = " ".join(readme.read_text(encoding="utf-8").split())
+def test_the_pages_size_limit_is_the_loaders(tmp_path: Path) -> None:
+    text = flat(page("meshcat.md"))
     m = re.search(
         r"at most (\d+) GiB of arrays is read \(`max_bytes=`; a (\d+) s run "
         r"sampled at (\d+) kHz takes ([\d.]+) MB\)",
         text,
     )
-    assert m, "the README no longer states the run file's size limit"
+    assert m, "docs/meshcat.md no longer states the run file's size limit"
     assert MAX_BYTES == int(m.group(1)) * 2**30
     seconds, khz = int(m.group(2)), int(m.group(3))
     n = seconds * khz * 1000 + 1

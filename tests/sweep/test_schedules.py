@@ -1,11 +1,10 @@
 """Payload schedules: each one's on-intervals on the default cycle against its definition
-(written out from the README's cycle table), the scenario's own intervals against the
-trajectory's flags, and the sweep knob that selects them."""
+(written out from the default cycle's table, docs/reproducing.md), the scenario's own
+intervals against the trajectory's flags, and the sweep knob that selects them."""
 
 from __future__ import annotations
 
 import math
-import re
 from pathlib import Path
 
 import numpy as np
@@ -26,9 +25,9 @@ from delta_pin.trajectory import cycle_from_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: The default cycle's segments (README): moves 0-0.5, 0.5-0.9, the pick rest 0.9-3.9, moves
-#: 3.9-4.3 (lift), 4.3-5.0, 5.0-5.4 (descent), the place rest 5.4-8.4, moves 8.4-8.8,
-#: 8.8-9.3, the end rest 9.3-9.8; the payload segments are 3 to 6.
+#: The default cycle's segments (docs/reproducing.md's table): moves 0-0.5, 0.5-0.9, the pick
+#: rest 0.9-3.9, moves 3.9-4.3 (lift), 4.3-5.0, 5.0-5.4 (descent), the place rest 5.4-8.4,
+#: moves 8.4-8.8, 8.8-9.3, the end rest 9.3-9.8; the payload segments are 3 to 6.
 EXPECTED = {
     "cycle": [(3.9, 8.4)],
     "always": [(0.0, math.inf)],
@@ -128,10 +127,3 @@ def test_sweep_knob_takes_every_schedule_and_scales_it() -> None:
             assert seg.payload == covers(expected, seg.t_start, seg.t_end)
     with pytest.raises(DeltaError, match="mid-move"):
         parse_spec({"base": {"payload_schedule": "pick"}})
-
-
-def test_readme_lists_the_registry() -> None:
-    text = (ROOT / "README.md").read_text()
-    block = text.split("<!-- schedules -->")[1].split("\n\n")[0]
-    listed = re.findall(r"^\| `([a-z-]+)` \|", block, flags=re.M)
-    assert listed == list(SCHEDULE_NAMES)

@@ -524,10 +524,3 @@ def test_the_command_dry_run_and_its_errors(
     assert len(err) == 1 and "grid.speed_scale" in err[0] and "0 cases" in err[0]
     code = sweep_main([str(bad), "--out", str(tmp_path / "o"), "--address", "tcp://x:1"])
     assert code == 1 and "--engine dask" in capsys.readouterr().err
-
-
-def test_the_readme_lists_every_knob() -> None:
-    text = (ROOT / "README.md").read_text()
-    section = text.split("## Sweeps and Monte Carlo", 1)[1].split("\n## ", 1)[0]
-    listed = set(re.findall(r"^\| `([^`]+)` \|", section, flags=re.M))
-    assert listed == set(KNOBS) | {"controller_options.<name>", "model_error.<field>"}

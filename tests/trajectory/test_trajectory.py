@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from pages import flat, section
 
 from delta_pin import kinematics
 from delta_pin.errors import (
@@ -511,41 +512,10 @@ def test_default_cycle_is_the_packaged_file() -> None:
     assert f"Total duration {cycle.duration:.1f} s" in text
 
 
-def _readme_section(title: str) -> str:
-    text = (ROOT / "README.md").read_text()
-    start = text.index(f"### {title}")
-    return text[start : text.index("\n#", start + 4)]
-
-
-def _point(cell: str) -> tuple[float, float, float]:
-    x, y, z = (float(v) for v in cell.strip("()").split(","))
-    return (x, y, z)
-
-
-def test_readme_table_is_the_default_cycle() -> None:
-    """The README's table of the default cycle, row by row, against the data."""
-    section = _readme_section("The default cycle and the scenarios")
-    rows = [
-        [c.strip() for c in line.strip().strip("|").split("|")]
-        for line in section.splitlines()
-        if re.match(r"^\| \d+ \|", line)
-    ]
+def test_the_pages_sentences_about_the_default_cycle_are_the_data() -> None:
+    """docs/reproducing.md's figures around the cycle's table (written by scripts/tables.py):
+    the peak speed, acceleration and joints' range, the distances."""
     cycle = default_cycle()
-    assert len(rows) == len(cycle.timeline)
-    for row, seg in zip(rows, cycle.timeline, strict=True):
-        index, label, to, duration, times, payload = row
-        assert int(index) == seg.index
-        name = label.replace("*", "").removesuffix(" (rest)").replace(" ", "_")
-        assert name == seg.name, row
-        assert label.endswith("(rest)") == (seg.kind == "rest"), row
-        if seg.kind == "move":
-            assert _point(to) == seg.x_end, row
-        else:
-            assert to == "", row
-        assert float(duration) == pytest.approx(seg.duration, abs=1e-12)
-        a, b = (float(v) for v in times.split("-"))
-        assert (a, b) == (round(seg.t_start, 6), round(seg.t_end, 6)), row
-        assert (payload == "yes") == seg.payload and payload in ("", "yes"), row
     # The sentence under the table: peak speed, acceleration and the joints' range.
     x, dx, ddx = cycle.sample(cycle.time_grid(1e-4))
     q = kinematics.inverse_kinematics(x)
@@ -553,7 +523,7 @@ def test_readme_table_is_the_default_cycle() -> None:
     accel = np.linalg.norm(ddx, axis=1).max()
     lo, hi = np.degrees(q.min()), np.degrees(q.max())
     stated = f"Peak speed {speed:.2f} m/s, acceleration {accel:.1f} m/s^2; joints between "
-    prose = " ".join(section.split())
+    prose = flat(section("reproducing.md", "The default cycle and the scenarios"))
     assert stated + f"{lo:.0f} and {hi:.0f} degrees." in prose
     apart = math.dist(cycle.pick, cycle.place)  # type: ignore[arg-type]
     lift = cycle.home[2] - cycle.pick[2]  # type: ignore[index]

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from pages import flat, page
 
 import delta_pin
 from delta_pin.errors import InvalidParameterError, ModelFileError, ViewerError
@@ -321,13 +322,10 @@ def test_numbers_of_the_wrong_kind_are_refused_for_the_right_reason(
     assert not out.exists()
 
 
-def test_the_readmes_frame_limit_is_the_exports(dm: DeltaModel, tmp_path: Path) -> None:
-    readme = REPO / "README.md"
-    if not readme.is_file():
-        pytest.skip("README.md is not in this tree (installed package)")
-    text = " ".join(readme.read_text(encoding="utf-8").split())
+def test_the_pages_frame_limit_is_the_exports(dm: DeltaModel, tmp_path: Path) -> None:
+    text = flat(page("meshcat.md"))
     m = re.search(r"at most (\d+) frames \(`max_frames=`: (\d+) min at (\d+) frames per", text)
-    assert m, "the README no longer states the export's frame limit"
+    assert m, "docs/meshcat.md no longer states the export's frame limit"
     frames, minutes, fps = (int(g) for g in m.groups())
     assert MAX_FRAMES == frames
     q = np.array([dm.assemble(np.zeros(3))] * 2)

@@ -1,0 +1,489 @@
+"""Every table of the README and the documentation, written from the registries and the results.
+
+    python scripts/tables.py            # rewrite every table in place
+    python scripts/tables.py --check    # exit 1 when a written table differs (a test runs it)
+    python scripts/tables.py --import-results DIR   # take reproduce's results.json (and
+                                                    # study.json) from DIR into docs/results/
+
+A table lives in a Markdown file between two markers::
+
+    <!-- table: NAME -->
+    | ... |
+    <!-- end table -->
+
+and NAME is a key of :data:`TABLES`. The sources: the registries (plants, controllers, knobs,
+payload schedules, parameter bounds, the default cycle), ``docs/tools.toml`` (the tools the
+Delta works with), ``docs/studies/*.json`` (the studies' reports, written by
+``studies/report.py``) and ``docs/results/*.json`` (what ``delta-pin reproduce --study --out
+DIR`` wrote, taken in with ``--import-results DIR``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import inspect
+import json
+import re
+import sys
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+try:
+    import tomllib
+except ImportError:  # Python 3.10
+    import tomli as tomllib
+
+ROOT = Path(__file__).resolve().parent.parent
+DOCS = ROOT / "docs"
+RESULTS = DOCS / "results"
+STUDIES = DOCS / "studies"
+TOOLS = DOCS / "tools.toml"
+
+MARKER = re.compile(
+    r"(?P<open><!-- table: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(?P<close><!-- end table -->)",
+    re.DOTALL,
+)
+#: What ``--import-results`` keeps of reproduce's results.json (the rest is per-run detail).
+REPRODUCE_KEYS = ("paper", "versions", "config", "paper_tables", "tables", "rest_errors")
+
+
+def _table(header: Iterable[str], rows: Iterable[Iterable[Any]]) -> str:
+    head = list(header)
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for row in rows:
+        cells = [str(c).replace("|", "\\|") for c in row]
+        assert len(cells) == len(head), (head, cells)
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _json(path: Path) -> Any:
+    return json.loads(path.read_text(encoding="utf-8"))
+
+
+# --- the registries ---------------------------------------------------------------------
+
+
+def plants() -> str:
+    from delta_pin.dynamics.registry import PLANTS
+
+    return _table(["plant", "what"], ([f"`{e.name}`", e.help] for e in PLANTS.values()))
+
+
+def controllers_table() -> str:
+    import controllers
+
+    rows = []
+    for name in controllers.CONTROLLER_NAMES:
+        cls = controllers._CLASSES[name]
+        doc = inspect.getdoc(cls) or ""
+        first = " ".join(doc.split("\n\n", 1)[0].split())
+        model = "yes" if name in controllers.MODEL_BASED else ""
+        rows.append([f"`{name}`", f"`{cls.__name__}`", model, first])
+    return _table(["name", "class", "needs a model", "what"], rows)
+
+
+def _default(value: Any) -> str:
+    return "none" if value is None else str(value)
+
+
+def knobs() -> str:
+    from delta_pin.sweep.knobs import KNOBS, MODEL_ERROR_FIELDS
+
+    rows = [[f"`{k.name}`", _default(k.default), k.help] for k in KNOBS.values()]
+    rows.append(
+        [
+            "`controller_options.<name>`",
+            "",
+            "a keyword of the controller's class (`kp`, `order`, `gamma`, ...)",
+        ]
+    )
+    rows.append(
+        [
+            "`model_error.<field>`",
+            "0",
+            f"relative error r of a `DeltaParameters` field ({', '.join(MODEL_ERROR_FIELDS)}) "
+            "in the model of the model-based controllers: field x (1 + r)",
+        ]
+    )
+    return _table(["knob", "default", "meaning"], rows)
+
+
+def _interval(a: float, b: float, end: float) -> str:
+    return f"{a:g}-{'end' if b >= end else f'{b:g}'}"
+
+
+def schedules() -> str:
+    from delta_pin.sim.schedules import PAYLOAD_SCHEDULES, schedule_intervals
+    from delta_pin.trajectory import default_cycle
+
+    cycle = default_cycle()
+    rows = []
+    for s in PAYLOAD_SCHEDULES.values():
+        if s.seeded:
+            on = "drawn"
+        else:
+            iv = schedule_intervals(s.name, cycle)
+            on = ", ".join(
+                "0-end" if (a == 0 and b >= cycle.duration) else f"{a:g}-{b:g}" for a, b in iv
+            )
+        rows.append([f"`{s.name}`", s.description, on])
+    return _table(["schedule", "load on", "default cycle [s]"], rows)
+
+
+def _coordinate(v: float) -> str:
+    return "0" if v == 0 else f"{v:.2f}"
+
+
+def _small(v: float) -> str:
+    """1.2e-3 rather than 1.2e-03."""
+    mantissa, exponent = f"{v:.1e}".split("e")
+    return f"{mantissa}e{int(exponent)}"
+
+
+def default_cycle_table() -> str:
+    from delta_pin.trajectory import default_cycle
+
+    rows = []
+    for seg in default_cycle().timeline:
+        label = seg.name.replace("_", " ")
+        if seg.kind == "rest":
+            label = f"**{label}** (rest)"
+        to = "" if seg.kind == "rest" else "(" + ", ".join(f"{v:g}" for v in seg.x_end) + ")"
+        time = f"{round(seg.t_start, 6):g}-{round(seg.t_end, 6):g}"
+        rows.append([seg.index, label, to, f"{seg.duration:g}", time, "yes" if seg.payload else ""])
+    return _table(
+        ["#", "segment", "to [m]", "duration [s]", "time [s]", "payload (scenario 2)"], rows
+    )
+
+
+def bounds() -> str:
+    from delta_pin.robot.parameters import BOUNDS, bound_text
+
+    # the joint conditions beyond a field's own range (DeltaParameters checks them)
+    extra = {"L_c": ", and at most L", "I_arm": ", and at least m_a L_c^2"}
+    groups: dict[str, list[str]] = {}
+    for name in BOUNDS:
+        groups.setdefault(bound_text(name) + extra.get(name, ""), []).append(name)
+    rows = ([", ".join(f"`{n}`" for n in names), text] for text, names in groups.items())
+    return _table(["fields", "bounds"], rows)
+
+
+# --- the tools (docs/tools.toml) ---------------------------------------------------------
+
+
+def _tools() -> list[dict[str, str]]:
+    tools: list[dict[str, str]] = tomllib.loads(TOOLS.read_text(encoding="utf-8"))["tool"]
+    return tools
+
+
+def tools() -> str:
+    rows = (
+        [
+            t["tool"],
+            t["version"],
+            t["works"],
+            ", ".join(t.get("tested_by", [])),
+            t.get("fails", ""),
+            t.get("upstream", ""),
+        ]
+        for t in _tools()
+    )
+    header = ["tool", "version", "works (measured)", "tested by", "fails, and why", "upstream"]
+    return _table(header, rows)
+
+
+def tools_short() -> str:
+    rows = ([t["tool"], t["version"], t["short"]] for t in _tools())
+    return _table(["tool", "version", "works"], rows)
+
+
+# --- the paper's tables beside ours (docs/results/reproduce.json) -----------------------
+
+
+def _reproduce() -> Any:
+    return _json(RESULTS / "reproduce.json")
+
+
+def _beside(ours: float, theirs: float | None, percent: bool) -> str:
+    """Our figure, and the paper's in parentheses when there is one."""
+    form = "{:.1f} %" if percent else "{:.4f}"
+    text = form.format(ours)
+    return text if theirs is None else f"{text} ({form.format(theirs)})"
+
+
+def paper_tables() -> str:
+    """Tables IV and V: both plants, ours beside the paper's (on the paper's own plant)."""
+    data = _reproduce()
+    rows = []
+    for plant, scenarios in data["tables"].items():
+        for scenario, entries in scenarios.items():
+            for e in entries:
+                paper = data["paper_tables"][scenario][e["controller"]]
+                if plant != "simplified":
+                    paper = dict.fromkeys(paper)
+                pd = e["controller"] == "pd"
+                rows.append(
+                    [
+                        plant,
+                        scenario,
+                        "PD" if pd else "PD + BSNN",
+                        _beside(e["rmse_c_cm"], paper["rmse_c_cm"], False),
+                        ""
+                        if pd
+                        else _beside(
+                            e["improvement_c_percent"], paper["improvement_c_percent"], True
+                        ),
+                        _beside(e["rmse_j_deg"], paper["rmse_j_deg"], False),
+                        ""
+                        if pd
+                        else _beside(
+                            e["improvement_j_percent"], paper["improvement_j_percent"], True
+                        ),
+                    ]
+                )
+    header = [
+        "plant",
+        "scenario",
+        "controller",
+        "RMSE_C [cm] (paper)",
+        "improvement (paper)",
+        "RMSE_J [deg] (paper)",
+        "improvement (paper)",
+    ]
+    return _table(header, rows)
+
+
+def rest_errors() -> str:
+    data = _reproduce()
+    rows, names = [], []
+    for plant, scenarios in data["rest_errors"].items():
+        for scenario, rests in scenarios.items():
+            cells = []
+            for r in rests:
+                if len(names) < len(rests):
+                    names.append(f"{r['rest']} ({r['duration_s']:g} s)")
+                e = r["joint_error_deg"]
+                loaded = " (loaded)" if r["payload"] else ""
+                cells.append(f"{e['pd']:.3f}{loaded} -> {_small(e['pd-bsnn'])}")
+            rows.append([plant, scenario, *cells])
+    return _table(["plant", "scenario", *names], rows)
+
+
+def study_baselines() -> str:
+    """The full plant's rows of ``reproduce --study`` (docs/results/study.json)."""
+    entries = [e for e in _json(RESULTS / "study.json")["entries"] if e["plant"] == "full"]
+    cases = list(dict.fromkeys(e["case"] for e in entries))
+    by = {(e["case"], e["scenario"]): e for e in entries}
+    rows = []
+    for case in cases:
+        cells = []
+        for scenario in (1, 2):
+            e = by[(case, scenario)]
+            if e["diverged"]:
+                cells.append(f"diverged at {e['time_s']:.1f} s")
+            elif case == "PD":
+                cells.append(f"{e['rmse_j_deg']:.4f}")
+            else:
+                cells.append(f"{e['rmse_j_deg']:.4f} ({e['improvement_j_percent']:.1f} %)")
+        e2 = by[(case, 2)]
+        cells.append("" if e2["diverged"] else f"{e2['rest_errors_deg']['place']:.2g}")
+        rows.append([case, *cells])
+    header = ["controller", "scenario 1", "scenario 2", "end of the place rest, s2 [deg]"]
+    return _table(header, rows)
+
+
+# --- the studies' summaries (docs/studies/*.json) -------------------------------------
+
+
+def study_speed() -> str:
+    data = _json(STUDIES / "speed.json")
+    controllers = ["PD", "PD + BSNN", "PID", "CT-paper", "CT-full"]
+    rows = []
+    scales = sorted({int(k.split("/")[1]) for k in data["model_gap"] if k.startswith("s1/")})
+    for s in scales:
+        gap = data["model_gap"][f"s1/{s}"]
+        rmse = [f"{data['tracking'][f's1/{s}/{c}']['rmse']:.4g}" for c in controllers]
+        rows.append(
+            [
+                s,
+                f"{gap['peak_acceleration_m_s2']:.1f}",
+                f"{gap['gap_N_m']:.3f} ({gap['gap_relative_percent']:.1f} %)",
+                *rmse,
+            ]
+        )
+    header = ["s", "peak acc. [m/s^2]", "model gap [N m] (of peak)", *controllers]
+    return _table(header, rows)
+
+
+def study_robustness() -> str:
+    data = _json(STUDIES / "robustness.json")
+    rows = []
+    for name, d in data.items():
+        r, w = d["rmse_joint_deg"], d["worst_rest_error_deg"]
+        rows.append(
+            [
+                name,
+                d["cases"],
+                d["diverged"] + d["errors"],
+                f"{r['median']:.3g} ({r['p5']:.3g}-{r['p95']:.3g})",
+                f"{w['median']:.3g} / {w['max']:.3g}",
+            ]
+        )
+    header = [
+        "controller",
+        "cases",
+        "diverged",
+        "RMSE_J median (5-95 %) [deg]",
+        "worst end-of-rest error median / max [deg]",
+    ]
+    return _table(header, rows)
+
+
+def study_scenario2() -> str:
+    from delta_pin.paper.data import PAPER_TABLES
+
+    data = _json(STUDIES / "scenario2.json")
+    keys = [k.split("/", 1)[1] for k in data if k.startswith("full/")]
+    order = ["scenario 1", "cycle", "always", "moves", "transfer", "mid-move", "intervals"]
+    rows = []
+    for name in order + [k for k in keys if k.startswith("random")]:
+        d = data[f"full/{name}"]
+        label = name if name == "scenario 1" else f"`{name}`"
+        rows.append(
+            [
+                label,
+                f"{100 * d['load_fraction']:.0f} %",
+                f"{d['pd_rmse_joint_deg']:.4f}",
+                f"{d['pd_ratio_to_scenario1']:.3f}",
+                f"{d['improvement_joint_percent']:.1f} %",
+                f"{d['improvement_cartesian_percent']:.1f} %",
+            ]
+        )
+    p1, p2 = PAPER_TABLES[1], PAPER_TABLES[2]
+    rows.append(
+        [
+            "**paper** (Tables IV, V)",
+            "?",
+            f"{p2['pd'].rmse_j_deg:.4f}",
+            f"{p2['pd'].rmse_j_deg / p1['pd'].rmse_j_deg:.3f}",
+            f"{p2['pd-bsnn'].improvement_j:.1f} %",
+            f"{p2['pd-bsnn'].improvement_c:.1f} %",
+        ]
+    )
+    header = [
+        "full plant",
+        "load on",
+        "PD RMSE_J [deg]",
+        "PD / scenario 1",
+        "improvement RMSE_J",
+        "improvement RMSE_C",
+    ]
+    return _table(header, rows)
+
+
+#: Every table, by the name its markers carry.
+TABLES: dict[str, Callable[[], str]] = {
+    "plants": plants,
+    "controllers": controllers_table,
+    "knobs": knobs,
+    "schedules": schedules,
+    "default-cycle": default_cycle_table,
+    "bounds": bounds,
+    "tools": tools,
+    "tools-short": tools_short,
+    "paper-tables": paper_tables,
+    "rest-errors": rest_errors,
+    "study-baselines": study_baselines,
+    "study-speed": study_speed,
+    "study-robustness": study_robustness,
+    "study-scenario2": study_scenario2,
+}
+
+
+def markdown_files() -> list[Path]:
+    """README.md and every page under docs/ (the build folder excluded)."""
+    pages = [p for p in sorted(DOCS.rglob("*.md")) if "_build" not in p.relative_to(DOCS).parts]
+    return [ROOT / "README.md", *pages]
+
+
+def render(text: str, cache: dict[str, str], where: str, seen: set[str]) -> str:
+    """``text`` with every table between markers written anew."""
+
+    def one(m: re.Match[str]) -> str:
+        name = m["name"]
+        if name not in TABLES:
+            raise SystemExit(f"{where}: unknown table {name!r} (one of {', '.join(TABLES)})")
+        seen.add(name)
+        if name not in cache:
+            cache[name] = TABLES[name]()
+        return m["open"] + cache[name] + m["close"]
+
+    return MARKER.sub(one, text)
+
+
+def import_results(folder: Path) -> None:
+    """Take what the tables need of ``reproduce``'s results (and ``--study``'s) from folder."""
+    RESULTS.mkdir(exist_ok=True)
+    data = _json(folder / "results.json")
+    kept = {k: data[k] for k in REPRODUCE_KEYS}
+    kept["made_by"] = (
+        "delta-pin reproduce --study --out DIR; python scripts/tables.py --import-results DIR"
+    )
+    (RESULTS / "reproduce.json").write_text(json.dumps(kept, indent=1) + "\n", encoding="utf-8")
+    study = folder / "study.json"
+    if study.is_file():
+        (RESULTS / "study.json").write_text(
+            json.dumps(_study_summary(_json(study)), indent=1) + "\n", encoding="utf-8"
+        )
+
+
+def _study_summary(data: Any) -> Any:
+    """study.json without its wall times and commit (what the table reads, and provenance)."""
+    entries = [{k: v for k, v in e.items() if k != "wall_time_s"} for e in data["entries"]]
+    return {"versions": data["versions"], "config": data["config"], "entries": entries}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--check", action="store_true", help="fail when a table differs")
+    parser.add_argument("--import-results", type=Path, metavar="DIR", help=import_results.__doc__)
+    args = parser.parse_args(argv)
+    if args.import_results:
+        import_results(args.import_results)
+    cache: dict[str, str] = {}
+    seen: set[str] = set()
+    stale = []
+    for path in markdown_files():
+        text = path.read_text(encoding="utf-8")
+        new = render(text, cache, str(path.relative_to(ROOT)), seen)
+        if new == text:
+            continue
+        if args.check:
+            stale.append(path)
+            diff = difflib.unified_diff(
+                text.splitlines(), new.splitlines(), str(path), "written", lineterm="", n=1
+            )
+            print("\n".join(diff))
+        else:
+            path.write_text(new, encoding="utf-8")
+            print(f"wrote the tables of {path.relative_to(ROOT)}")
+    missing = sorted(set(TABLES) - seen)
+    if missing:
+        print(f"tables written nowhere (no markers): {', '.join(missing)}", file=sys.stderr)
+        return 1
+    if stale:
+        print(
+            f"{len(stale)} file(s) hold tables that differ from the sources: run "
+            "python scripts/tables.py",
+            file=sys.stderr,
+        )
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(ROOT))
+    raise SystemExit(main())
