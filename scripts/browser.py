@@ -262,6 +262,13 @@ class HeadlessChromium:
 
     # ------------------------------------------------------------------ pages
 
+    def new_page(self) -> Any:
+        """A blank page of this session (Playwright's ``Page``), for pages that are not
+        Meshcat's (the documentation's front page)."""
+        if self._context is None:
+            raise ViewerError("the browser is not started")
+        return self._context.new_page()
+
     def open(
         self,
         url: str | os.PathLike[str],
