@@ -7,7 +7,7 @@
 
 with e = q_d - q [rad], one network per joint and x the normalised error. What the paper
 leaves open (the input normalisation, the training signal sigma_tilde, the order K) is an
-argument of :class:`PDBSNN`; README.md, "Controllers", argues the defaults.
+argument of :class:`PDBSNN`; docs/controllers.md argues the defaults.
 The basis functions (Eq. 15) are in :mod:`controllers.bspline`; :class:`BSNN` holds the
 equations with dense basis vectors and :meth:`BSNN.learn`, the per-step fast path.
 """
@@ -269,8 +269,8 @@ class PDBSNN(Controller):
 
     At every :meth:`step` the torque uses the networks' output with the current weights,
     then the weights take one NLMS step (Eq. 16) at the same input; :meth:`reset` zeroes
-    them. The defaults of what the paper leaves open are argued in README.md
-    ("Controllers", (a) to (c)).
+    them. The defaults of what the paper leaves open are argued in
+    docs/controllers.md ((a) to (c)).
 
     Args:
         kp: proportional gain [N m/rad], scalar or 3 values. Default 1045 (Table III).

@@ -306,7 +306,7 @@ class SimulationDivergedError(DeltaError, RuntimeError):
 
 class JointLimitError(SimulationDivergedError):
     """A run took a motor angle out of the arms' range [q_min, q_max] (plants built with
-    ``joint_range="error"``, the default; README "Modelling choices").
+    ``joint_range="error"``, the default; docs/model.md, "Modelling choices").
 
     Attributes (besides :class:`SimulationDivergedError`'s):
         joint: index (0, 1, 2) of the first motor out of range.

@@ -3,7 +3,7 @@
 metrics (:func:`metric_columns`).
 
 Column names are lower-case words joined by ``_``, without dots, ending in their unit as
-the README spells units: ``_s``, ``_m``, ``_cm``, ``_deg``, ``_rad``, ``_rad_per_s``,
+the documentation spells units: ``_s``, ``_m``, ``_cm``, ``_deg``, ``_rad``, ``_rad_per_s``,
 ``_N_m``, ``_N_m_s_per_rad``, ``_Hz``, ``_kg``; counts and names have none. A sweep's knob
 keeps its spec key (``encoder.bits``, ``friction.coulomb_Nm``: the input format, on which
 the case ids depend); its column is :func:`column_name` of it (``encoder_bits``,
@@ -73,7 +73,7 @@ _FLOAT_PREFIXES = ("model_error_",)
 
 
 def column_name(key: str) -> str:
-    """The column of a row key: dots to ``_`` and the unit spelt as the README does
+    """The column of a row key: dots to ``_`` and the unit spelt as the documentation does
     (``encoder.velocity_noise_rad_s`` -> ``encoder_velocity_noise_rad_per_s``,
     ``torque_limit_Nm`` -> ``torque_limit_N_m``, ``control_rate_hz`` -> ``control_rate_Hz``);
     a name already in that form is returned as it is."""

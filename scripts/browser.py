@@ -1,4 +1,4 @@
-"""Headless Chromium for pictures of the viewer's pages (tests, README screenshot).
+"""Headless Chromium for pictures of the viewer's pages (tests, the documentation's screenshot).
 
 Drives Debian's ``chromium`` (``apt-get install chromium``; never a downloaded
 browser) through Playwright, with the flags that make it render WebGL in

@@ -6,7 +6,7 @@ NAME is one of the studies (speed, robustness, scenario2, border), each the spec
 ``delta_pin/specs/NAME.toml`` shipped with the package, run by ``delta-pin sweep --example
 NAME --out DIR``; several
 ``--results`` folders are merged (one row per case id). Writes ``OUT/NAME.md``,
-``OUT/NAME_*.png`` and ``OUT/NAME.json`` (the numbers the README quotes).
+``OUT/NAME_*.png`` and ``OUT/NAME.json`` (the numbers the study pages quote).
 """
 
 from __future__ import annotations

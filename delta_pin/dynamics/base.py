@@ -72,7 +72,7 @@ def _torques(tau: Any) -> Array:
 
 #: How a plant treats the arms' range [q_min, q_max]: ``"error"`` raises
 #: :class:`~delta_pin.errors.JointLimitError` at the first step that leaves it; ``"free"``
-#: lets the arms pass (MuJoCo's limits then switched off). README "Modelling choices".
+#: lets the arms pass (MuJoCo's limits then switched off). docs/model.md, "Modelling choices".
 JointRange = Literal["error", "free"]
 JOINT_RANGES: tuple[JointRange, ...] = ("error", "free")
 

@@ -181,7 +181,7 @@ class MujocoPlant:
         self._motor_q = np.array([self._qpos[n] for n in self.delta.motor_joints])
         self._motor_v = np.array([self._dof[n] for n in self.delta.motor_joints])
         self._bounds = (self.params.q_min, self.params.q_max)
-        if joint_range == "free":  # no joint limit at all, as in the Pinocchio plants (README)
+        if joint_range == "free":  # no joint limit at all, as the Pinocchio plants (docs/model.md)
             m.jnt_limited[:] = 0
         self._platform = int(mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, NAMES.platform))
         if self._platform < 0:

@@ -9,7 +9,7 @@ dX/dt = J dq/dt (the paper's "J_inv"):
     C = J^T M_p dJ/dt                    (Eq. 11; the printed Eq. 12 drops the dJ/dt)
     G = m_t g J^T z_hat - m_ra g cos(q)                                (Eqs. 3, 7)
 
-G is the holding torque in our axes (z up, README "Modelling choices"); the paper's
+G is the holding torque in our axes (z up, docs/model.md, "Modelling choices"); the paper's
 T_Gp = -J^T M_p G is the same physics in its own convention. A payload [kg] carried at
 the platform centre adds to m_t (scenario 2).
 """

@@ -5,7 +5,7 @@ on the full closed-loop plant, prints the tables beside the paper's numbers, the
 the end of every rest and the acceptance checks, and writes into an output folder::
 
     results.json        all metrics, configuration, versions, wall times, checks
-    tables.md           the tables in Markdown (ready for the README)
+    tables.md           the tables in Markdown (ready for a page)
     runs/<name>.json    per run: metrics and configuration
     runs/<name>.csv     per run: the time series
     runs/<name>.npz     per run: arrays for the Meshcat playback (delta-pin play)

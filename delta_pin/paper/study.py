@@ -1,5 +1,5 @@
-"""The README's study: BSNN orders 1-4 and both training signals of Eq. 16 against PD, PID
-and the model-based baselines, on both plants and scenarios."""
+"""The study of docs/reproducing.md: BSNN orders 1-4 and both training signals of Eq. 16
+against PD, PID and the model-based baselines, on both plants and scenarios."""
 
 from __future__ import annotations
 
@@ -79,7 +79,7 @@ def study(
     params: DeltaParameters | None = None,
     stream: IO[str] | None = None,
 ) -> dict[str, Any]:
-    """The README's study: every case of ``cases`` on every plant and scenario.
+    """The study of docs/reproducing.md: every case of ``cases`` on every plant and scenario.
 
     Writes ``study.md`` (one table per plant and scenario: RMSEs, improvements over
     PD, maximum errors, end-of-rest errors, torque RMS, wall time) and

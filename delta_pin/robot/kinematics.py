@@ -1,8 +1,8 @@
 """Closed-form kinematics of the Delta (Clavel; R. L. Williams II, "The Delta
 Parallel Robot: Kinematics Solutions").
 
-Conventions (README, "Modelling choices"): base frame at the centre of the base triangle, z up,
-platform below (z < 0). Chain i = 1, 2, 3 at azimuth 0, 120, 240 degrees with
+Conventions (docs/model.md, "Modelling choices"): base frame at the centre of the base
+triangle, z up, platform below (z < 0). Chain i = 1, 2, 3 at azimuth 0, 120, 240 degrees with
 radial unit vector u_i. Actuated angle q_i = 0 with arm i horizontal pointing
 outwards, positive when it swings down. The elbow is
 

@@ -8,7 +8,7 @@ the torque [N m], limited to the URDF's effort limit), a keyframe per named conf
 that MuJoCo and Pinocchio's MJCF parser both read
 (one root body, no massless body, the platform's three slides and three hinges in one body)
 and the stiff solver settings (:data:`DEFAULT_TIMESTEP`, :data:`DEFAULT_SOLREF`,
-:data:`DEFAULT_SOLIMP`) are argued in the README ("The Delta in other tools").
+:data:`DEFAULT_SOLIMP`) are argued in docs/other-tools.md ("MuJoCo (MJCF)").
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The URDF writer: the Delta's cut tree (URDF cannot describe loops) from
 :class:`DeltaParameters`, primitive geometry only.
 
-The tree (README, "Modelling choices"): motors ``motor_i`` (revolute about the chain tangent
+The tree (docs/model.md, "Modelling choices"): motors ``motor_i`` (revolute about the chain tangent
 v_i at radius Rb), arms, each rod on a universal joint at the elbow (``elbow_i{a,b}_1`` about
 v_i, then ``elbow_i{a,b}_2`` about the rod's cross axis, through a massless link), and the
 platform hanging from the base on three slides and three hinges (``PLATFORM_JOINTS``). Each

@@ -1,7 +1,7 @@
 """One closed-loop case as one typed object: :class:`RunConfig`.
 
 Every setting of a case is a field with its unit in the name; the field's metadata is the
-registry the sweep's knob table, the spec check and the README read (:data:`SETTINGS`).
+registry the sweep's knob table, the spec check and docs/sweeps.md read (:data:`SETTINGS`).
 A case has one validation (:meth:`RunConfig.check`, the rules across settings included),
 one build (:func:`~delta_pin.sim.building.build_run`: the plant, the controller, the cycle
 and the scenario)
@@ -88,7 +88,7 @@ class Setting:
         attr: the :class:`RunConfig` field that holds it.
         default: its value when nothing sets it.
         check: ``check(name, value) -> clean value``; raises a DeltaError naming what is valid.
-        help: one line for the README's table.
+        help: one line for the table of knobs (docs/sweeps.md, scripts/tables.py).
         numeric: whether a random distribution may draw it.
     """
 

@@ -52,7 +52,7 @@ KEYS = (
 )
 
 #: The largest run file read unless told otherwise (``max_bytes``): the arrays it declares,
-#: counted as float64 in memory [bytes] (README, "Watching and sharing the motion").
+#: counted as float64 in memory [bytes] (docs/meshcat.md).
 MAX_BYTES = 1 << 30
 
 #: The largest closure position residual [m] of an exported configuration (a run file, an

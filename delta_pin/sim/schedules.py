@@ -5,7 +5,7 @@ would show them, is missing; each schedule below is one reading. A schedule maps
 :class:`~delta_pin.trajectory.CartesianTrajectory` (and a seed, for ``random``) to sorted,
 disjoint half-open on-intervals [a, b) [s]; ``b = inf`` keeps the load on after the cycle's
 end. :data:`PAYLOAD_SCHEDULES` is the registry that the sweep's ``payload_schedule`` knob, the
-studies and the tests read. On the default cycle (README, "The default cycle"):
+studies and the tests read. On the default cycle (docs/reproducing.md, "Payload schedules"):
 
 ========== ====================================================== =============================
 name       on                                                     default cycle [s]
@@ -60,7 +60,7 @@ class PayloadSchedule:
 
     Attributes:
         name: its key in :data:`PAYLOAD_SCHEDULES` (the sweep knob's value).
-        description: one line (the README's table).
+        description: one line (the table of schedules, scripts/tables.py).
         intervals: ``intervals(trajectory, seed) -> Intervals``.
         seeded: whether the seed changes the intervals.
     """

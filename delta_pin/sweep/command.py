@@ -53,7 +53,7 @@ def add_parser(subparsers: argparse._SubParsersAction[Any]) -> Callable[[argpars
         metavar="NAME",
         help=f"a spec shipped with delta-pin instead of SPEC.toml: {', '.join(names)} ('small': "
         "16 short cases, e.g. delta-pin sweep --example small --out results/sweep-small; the "
-        "others are the README's studies, each with a -small sibling). Their folder: "
+        "others are the documentation's studies, each with a -small sibling). Their folder: "
         f"{examples_dir()} (copy one to start your own)",
     )
     p.add_argument(

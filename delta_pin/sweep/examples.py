@@ -1,7 +1,7 @@
 """The sweep specs shipped with delta-pin (package data, ``delta_pin/specs/``): the example
-``small`` and the README's studies (``speed``, ``robustness``, ``scenario2``, ``border``, each
-with a ``-small`` sibling). ``delta-pin sweep --example NAME`` runs one; :func:`example_spec`
-gives its path, to read or copy as the start of one's own spec."""
+``small`` and the documentation's studies (``speed``, ``robustness``, ``scenario2``,
+``border``, each with a ``-small`` sibling). ``delta-pin sweep --example NAME`` runs one;
+:func:`example_spec` gives its path, to read or copy as the start of one's own spec."""
 
 from __future__ import annotations
 

@@ -6,7 +6,7 @@ A case is a flat mapping ``knob name -> value``: the flat form of a
 open groups add keys of their own: ``controller_options.<name>`` (a keyword of the
 controller's class, checked by :func:`controllers.make_controller`) and
 ``model_error.<field>`` (the relative error of a :class:`~delta_pin.robot.DeltaParameters`
-field in the model that the model-based controllers use). The spec parser, the README's
+field in the model that the model-based controllers use). The spec parser, docs/sweeps.md's
 table and the tests all read this registry.
 """
 
@@ -34,7 +34,7 @@ __all__ = [
 PLANTS: tuple[str, ...] = PLANT_NAMES
 #: Models of the model-based controllers: the paper's Eq. 12, or the full closed loop.
 CONTROLLER_MODELS: tuple[str, ...] = tuple(_CONTROLLER_MODELS)
-#: The knobs by name, in the README's order (the settings of a case).
+#: The knobs by name, in the order of docs/sweeps.md's table (the settings of a case).
 KNOBS: dict[str, Knob] = SETTINGS
 
 

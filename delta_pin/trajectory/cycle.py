@@ -347,7 +347,7 @@ def default_cycle(
 ) -> CartesianTrajectory:
     """The default pick-and-place cycle, shaped like the paper's Fig. 4, for the robot
     ``params``: the packaged ``default_cycle.toml`` (positions [m] for the paper's robot,
-    durations [s]; its segments are tabled in the README) with every position multiplied
+    durations [s]; its segments are tabled in docs/reproducing.md) with every position multiplied
     by s = :func:`~delta_pin.robot.parameters.workspace_scale` (``params``), the factor
     of the named poses. Durations, payload flags and names are kept, so the time line is
     the same for every robot and Cartesian velocities [m/s] and accelerations [m/s^2]

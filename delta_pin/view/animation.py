@@ -18,8 +18,8 @@ from ..validation import array, flags, positive, positive_int, positive_or_none
 from ._meshcat import Animation, AnimationClip, AnimationTrack
 from .scene import ACTUAL_COLOR, DESIRED_COLOR, MAX_PATH_POINTS, ROOT, Scene, decimate
 
-#: Most frames an animation gets unless told otherwise (``max_frames``; README, "Watching
-#: and sharing the motion"; its cost per frame: docs/viewer.md).
+#: Most frames an animation gets unless told otherwise (``max_frames``; docs/meshcat.md;
+#: its cost per frame: docs/viewer.md).
 MAX_FRAMES = 36_000
 
 __all__ = [

@@ -114,7 +114,7 @@ def export_html(
 
     The inputs and then the output location are checked before the page is built
     (:class:`~delta_pin.errors.ModelFileError` for a location that cannot be written).
-    No Meshcat server is started (file sizes: README, "Watching and sharing the motion").
+    No Meshcat server is started (file sizes: docs/meshcat.md).
     """
     out = _output("path", path)
     if title is not None and not isinstance(title, str):

@@ -2,7 +2,7 @@
 gamma x k_e (and k_e across input scales and orders), the divergence border beside the one
 the integral-action reading predicts, and the distance of Table III's gamma = 0.53 to it.
 
-The reading (README, "Controllers" (b)): one NLMS step moves the output at the same input by
+The reading (docs/controllers.md, (b)): one NLMS step moves the output at the same input by
 gamma k_e e, so the network is an integrator of gain g = gamma k_e per step (Ki = g / dt).
 A mode of inertia mu of the PD loop then has mu s^3 + Kd s^2 + Kp s + Ki, stable while
 Ki < Kp Kd / mu (Routh); the tightest mode is the largest eigenvalue of M(q) on the cycle.
