@@ -195,6 +195,25 @@ def tools() -> str:
     return _table(header, rows)
 
 
+def tool_sections() -> str:
+    """One section per tool: its version, what works, the tests, what fails, where more is."""
+    out = []
+    for t in _tools():
+        lines = [f"### {t['tool']}", "", f"**Version:** {t['version']}.", ""]
+        lines += [f"**Works:** {t['works']}.", ""]
+        if t.get("tested_by"):
+            tests = ", ".join(f"`{x}`" for x in t["tested_by"])
+            lines += [f"**Tested by:** {tests}.", ""]
+        if t.get("fails"):
+            lines += [f"**Fails, and why:** {t['fails']}.", ""]
+        if t.get("upstream"):
+            lines += [f"**Upstream:** {t['upstream']}.", ""]
+        if t.get("more"):
+            lines += [f"More: {t['more']}.", ""]
+        out.append("\n".join(lines))
+    return "\n".join(out)
+
+
 def tools_short() -> str:
     rows = ([t["tool"], t["version"], t["short"]] for t in _tools())
     return _table(["tool", "version", "works"], rows)
@@ -394,6 +413,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "bounds": bounds,
     "tools": tools,
     "tools-short": tools_short,
+    "tool-sections": tool_sections,
     "paper-tables": paper_tables,
     "rest-errors": rest_errors,
     "study-baselines": study_baselines,

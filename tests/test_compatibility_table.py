@@ -37,7 +37,7 @@ def _rows() -> list[list[str]]:
     rows = []
     for tool in tomllib.loads(TOOLS.read_text(encoding="utf-8"))["tool"]:
         assert set(tool) <= {"tool", "version", "short", "works", "tested_by", "fails",
-                             "upstream"}, tool  # fmt: skip
+                             "upstream", "more"}, tool  # fmt: skip
         tested_by = ", ".join(tool.get("tested_by", []))
         rows.append(
             [

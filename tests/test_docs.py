@@ -248,3 +248,9 @@ def test_readme_sweep_snippet_runs_the_small_spec(
 def test_the_docs_folder_is_the_pages() -> None:
     """Every Markdown file under docs/ is a page the checks above read."""
     assert (DOCS / "index.md") in FILES and (DOCS / "studies" / "index.md") in FILES
+
+
+def test_the_benchmarks_page_names_every_benchmark() -> None:
+    text = page("benchmarks.md")
+    for script in sorted((ROOT / "benchmarks").glob("bench_*.py")):
+        assert f"python benchmarks/{script.name}" in text, script.name
