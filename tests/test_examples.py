@@ -1,4 +1,4 @@
-"""The recipes under examples/ (README, "The Delta in other tools"): each is run and its
+"""The recipes under examples/ (docs/other-tools.md): each is run and its
 figures checked against delta_pin's own model."""
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 def test_the_examples_find_the_model_files_through_the_package() -> None:
     """No recipe reaches for the checkout's urdf/ folder: each takes delta_pin.model_files(),
-    so it runs wherever the package is installed (README, The model)."""
+    so it runs wherever the package is installed (docs/model.md)."""
     for path in sorted(EXAMPLES.glob("*.py")):
         text = path.read_text(encoding="utf-8")
         assert "__file__" not in text and '/ "urdf"' not in text, path.name

@@ -1,5 +1,5 @@
-"""DeltaParameters: physical bounds, the geometry the robot needs, the types it takes, and the
-README's table of bounds."""
+"""DeltaParameters: physical bounds, the geometry the robot needs and the types it takes (the
+table of bounds in docs/model.md is written from BOUNDS by scripts/tables.py)."""
 
 from __future__ import annotations
 
