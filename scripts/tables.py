@@ -40,6 +40,7 @@ DOCS = ROOT / "docs"
 RESULTS = DOCS / "results"
 STUDIES = DOCS / "studies"
 TOOLS = DOCS / "tools.toml"
+MUJOCO_RESULTS = ROOT / "benchmarks" / "RESULTS_mujoco.txt"
 
 MARKER = re.compile(
     r"(?P<open><!-- table: (?P<name>[\w-]+) -->\n)(?P<body>.*?)(?P<close><!-- end table -->)",
@@ -403,6 +404,34 @@ def study_scenario2() -> str:
     return _table(header, rows)
 
 
+# --- benchmark results files --------------------------------------------------------
+
+
+def mujoco_work_precision() -> str:
+    """Section (b) of benchmarks/RESULTS_mujoco.txt (``python benchmarks/bench_mujoco.py``'s
+    output): error / cost per step, for the schemes the page compares."""
+    text = MUJOCO_RESULTS.read_text(encoding="utf-8")
+    part = text.split("(b) Work-precision", 1)[1].split("\n\n", 1)[0]
+    cells: dict[tuple[str, float], str] = {}
+    for line in part.splitlines()[2:]:
+        words = line.split()
+        if len(words) >= 5 and words[0] in ("ours", "MuJoCo") and "(the" not in line:
+            err, cost = float(words[3]), float(words[4])
+            cells[(f"{words[0]} {words[1]}", float(words[2]))] = f"{_small(err)} / {cost:.3f}"
+    columns = ["ours midpoint", "ours rk4", "ours semi-implicit", "MuJoCo RK4", "MuJoCo Euler"]
+    steps = sorted({s for c, s in cells if c == "ours midpoint"}, reverse=True)
+    rows = [[f"{1e3 * s:g} ms", *(cells[(c, s)] for c in columns)] for s in steps]
+    header = [
+        "step",
+        "ours midpoint",
+        "ours RK4",
+        "ours semi-implicit",
+        "MuJoCo RK4",
+        "MuJoCo Euler",
+    ]
+    return _table(header, rows)
+
+
 #: Every table, by the name its markers carry.
 TABLES: dict[str, Callable[[], str]] = {
     "plants": plants,
@@ -414,6 +443,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "tools": tools,
     "tools-short": tools_short,
     "tool-sections": tool_sections,
+    "mujoco-work-precision": mujoco_work_precision,
     "paper-tables": paper_tables,
     "rest-errors": rest_errors,
     "study-baselines": study_baselines,
