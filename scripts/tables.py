@@ -14,7 +14,8 @@ A table lives in a Markdown file between two markers::
 and NAME is a key of :data:`TABLES`. The sources: the registries (plants, controllers, knobs,
 payload schedules, parameter bounds, the default cycle), ``docs/tools.toml`` (the tools the
 Delta works with), ``docs/studies/*.json`` (the studies' reports, written by
-``studies/report.py``) and ``docs/results/*.json`` (what ``delta-pin reproduce --study --out
+``studies/report.py``), ``benchmarks/RESULTS_mujoco.txt`` (``bench_mujoco.py``'s output) and
+``docs/results/*.json`` (what ``delta-pin reproduce --study --out
 DIR`` wrote, taken in with ``--import-results DIR``).
 """
 
