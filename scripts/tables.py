@@ -173,6 +173,42 @@ def bounds() -> str:
     return _table(["fields", "bounds"], rows)
 
 
+def parameters() -> str:
+    """The paper's robot, ``DeltaParameters.paper()``: each field, its value, its unit, where
+    it comes from (the docstring's "(Table I: ...)" marks) and what it is."""
+    import dataclasses
+    import math
+
+    from delta_pin.robot.parameters import DeltaParameters, bound_text
+
+    doc = inspect.getdoc(DeltaParameters) or ""
+    described: dict[str, str] = {}
+    for m in re.finditer(r"^    ([\w, ]+): (.*(?:\n        .*)*)", doc, re.MULTILINE):
+        for name in m.group(1).split(", "):
+            described[name] = " ".join(m.group(2).split())
+    paper = DeltaParameters.paper()
+    rows = []
+    for field in dataclasses.fields(paper):
+        value = getattr(paper, field.name)
+        unit = re.split(r"[\])] ", bound_text(field.name), maxsplit=1)[-1]
+        text = described[field.name]
+        source = re.search(r"\((Table I{1,2}|paper): ", text)
+        what = re.split(r" \[|\. (?=[A-Z])|: ", text, maxsplit=1)[0]
+        shown = f"{value:g}"
+        if unit == "rad":
+            shown += f" ({math.degrees(value):g} deg)"
+        rows.append(
+            [
+                f"`{field.name}`",
+                shown,
+                unit,
+                {"paper": "the paper"}.get(source[1], source[1]) if source else "not in the paper",
+                what,
+            ]
+        )
+    return _table(["field", "value", "unit", "source", "what"], rows)
+
+
 # --- the tools (docs/tools.toml) ---------------------------------------------------------
 
 
@@ -441,6 +477,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "schedules": schedules,
     "default-cycle": default_cycle_table,
     "bounds": bounds,
+    "parameters": parameters,
     "tools": tools,
     "tools-short": tools_short,
     "tool-sections": tool_sections,
