@@ -209,6 +209,37 @@ def parameters() -> str:
     return _table(["field", "value", "unit", "source", "what"], rows)
 
 
+def _g(x: float, digits: int = 2) -> str:
+    """x to ``digits`` significant digits, exponents without padding (1.5e-9, not 1.5e-09)."""
+    return re.sub(r"e([+-])0*(\d)", lambda m: f"e{m[1].replace('+', '')}{m[2]}", f"{x:.{digits}g}")
+
+
+def _relative(x: float) -> str:
+    return f"{100 * x:.0f} %" if x >= 1e-3 else _g(x, 1)
+
+
+def model_comparison() -> str:
+    """``compare_models`` for both mass models of the full plant against the paper's model:
+    the torque along the default cycle, M(q) and G(q) at 300 seeded workspace points."""
+    from delta_pin import compare_models
+
+    rows = []
+    for mass_model in ("lumped", "distributed"):
+        s = compare_models(mass_model=mass_model).summary
+        tau, mass, grav = s["torque_along_path_N_m"], s["mass_matrix_kg_m2"], s["gravity_N_m"]
+        rows.append(
+            [
+                f"`{mass_model}`",
+                f"up to {_g(tau['max'])} N m ({_relative(tau['relative'])} of the peak)",
+                f"up to {_relative(mass['relative_frobenius_max'])} "
+                f"(mean {_relative(mass['relative_frobenius_mean'])})",
+                f"up to {_g(grav['max'], 1)} N m",
+            ]
+        )
+    header = ["full plant", "torque along the cycle", "M(q) (relative Frobenius)", "G(q)"]
+    return _table(header, rows)
+
+
 # --- the tools (docs/tools.toml) ---------------------------------------------------------
 
 
@@ -478,6 +509,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "default-cycle": default_cycle_table,
     "bounds": bounds,
     "parameters": parameters,
+    "model-comparison": model_comparison,
     "tools": tools,
     "tools-short": tools_short,
     "tool-sections": tool_sections,

@@ -107,7 +107,9 @@ def test_every_table_is_what_the_script_writes() -> None:
 def test_the_check_fails_on_a_stale_table(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    every = "".join(f"<!-- table: {name} -->\n<!-- end table -->\n\n" for name in tables.TABLES)
+    two = {"plants": tables.plants, "knobs": tables.knobs}  # the mechanism, on cheap tables
+    monkeypatch.setattr(tables, "TABLES", two)
+    every = "".join(f"<!-- table: {name} -->\n<!-- end table -->\n\n" for name in two)
     md = tmp_path / "page.md"
     md.write_text(every)
     monkeypatch.setattr(tables, "markdown_files", lambda: [md])

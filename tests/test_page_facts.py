@@ -9,10 +9,9 @@ from __future__ import annotations
 import re
 
 import numpy as np
-import pytest
 from pages import flat, page
 
-from delta_pin import PaperModel, compare_models, default_cycle
+from delta_pin import PaperModel, default_cycle
 from delta_pin import kinematics as kin
 from delta_pin.dynamics import FullPlant
 
@@ -41,19 +40,3 @@ def test_distributed_mass_matrix_is_smaller_than_the_papers_by_the_stated_range(
     assert np.linalg.eigvalsh(paper - full).min() > 0.0
     rel = np.linalg.norm(full - paper, axis=(1, 2)) / np.linalg.norm(paper, axis=(1, 2))
     assert (f"{100 * rel.min():.0f}", f"{100 * rel.max():.0f}") == m.groups()
-
-
-@pytest.mark.slow
-def test_the_comparison_table_states_what_compare_models_computes() -> None:
-    row = re.search(
-        r"\| `distributed` \| up to ([\d.]+) N m \((\d+) % of the peak\) \| "
-        r"(\d+) % to (\d+) % \(mean (\d+) %\) \|",
-        DYNAMICS,
-    )
-    assert row, "docs/dynamics.md's comparison table changed shape"
-    s = compare_models().summary
-    tau, mass = s["torque_along_path_N_m"], s["mass_matrix_kg_m2"]
-    assert f"{tau['max']:.2f}" == row.group(1)
-    assert f"{100 * tau['relative']:.0f}" == row.group(2)
-    assert f"{100 * mass['relative_frobenius_max']:.0f}" == row.group(4)
-    assert f"{100 * mass['relative_frobenius_mean']:.0f}" == row.group(5)
