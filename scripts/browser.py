@@ -1,4 +1,4 @@
-"""Headless Chromium for pictures of the viewer's pages (tests, README screenshot).
+"""Headless Chromium for pictures of the viewer's pages (tests, the documentation's screenshot).
 
 Drives Debian's ``chromium`` (``apt-get install chromium``; never a downloaded
 browser) through Playwright, with the flags that make it render WebGL in
@@ -261,6 +261,13 @@ class HeadlessChromium:
             self._tmp = None
 
     # ------------------------------------------------------------------ pages
+
+    def new_page(self) -> Any:
+        """A blank page of this session (Playwright's ``Page``), for pages that are not
+        Meshcat's (the documentation's front page)."""
+        if self._context is None:
+            raise ViewerError("the browser is not started")
+        return self._context.new_page()
 
     def open(
         self,
