@@ -128,7 +128,7 @@ class DeltaModel:
             files = model_files()
             return cls.from_files(files["urdf"], files["yaml"], p, mass_model, files["srdf"])
         with tempfile.TemporaryDirectory(prefix="delta-pin-") as tmp:
-            return generate_description(Path(tmp), p, mass_model)[1]
+            return generate_description(Path(tmp), p, mass_model, durable=False)[1]
 
     @classmethod
     def from_files(
@@ -428,15 +428,21 @@ class DeltaModel:
 
 
 def generate_description(
-    out_dir: Path, params: DeltaParameters, mass_model: MassModel = "distributed"
+    out_dir: Path,
+    params: DeltaParameters,
+    mass_model: MassModel = "distributed",
+    *,
+    durable: bool = True,
 ) -> tuple[dict[str, Path], DeltaModel]:
     """Write delta.urdf and delta.yaml for ``params`` into the existing folder ``out_dir``,
     read them, write delta.srdf (its named configurations assembled on the tree just read)
     and apply it: the three paths (keys the file names) and the :class:`DeltaModel`, the same
     as :meth:`DeltaModel.from_files` on the three files. Each file is written once, to a
-    temporary name then renamed, and read once."""
-    urdf = write_text_atomic(out_dir / "delta.urdf", urdf_string(params))
-    yml = write_text_atomic(out_dir / "delta.yaml", closures_yaml(params))
+    temporary name then renamed and synced to disk (``durable=False``, for a private folder
+    removed after the read: written plainly, not synced), and read once."""
+    write = write_text_atomic if durable else _write_plain
+    urdf = write(out_dir / "delta.urdf", urdf_string(params))
+    yml = write(out_dir / "delta.yaml", closures_yaml(params))
     d = read_description(urdf, yml, params, mass_model)
     tree = DeltaModel._of(params, mass_model, d)
     configs = {
@@ -444,10 +450,16 @@ def generate_description(
         for name, x in named_poses(params).items()
     }
     text = srdf_string(configs, params, disabled_collision_pairs())
-    srdf = write_text_atomic(out_dir / "delta.srdf", text)
+    srdf = write(out_dir / "delta.srdf", text)
     read_srdf(d.model, d.collision_model, srdf)
     paths = {"delta.urdf": urdf, "delta.yaml": yml, "delta.srdf": srdf}
     return paths, DeltaModel._of(params, mass_model, d)
+
+
+def _write_plain(path: Path, text: str) -> Path:
+    """``text`` (UTF-8) into ``path`` of a private temporary folder (no rename, no sync)."""
+    path.write_text(text, encoding="utf-8", newline="")
+    return path
 
 
 #: The closed-loop functions' names of the inputs of :meth:`DeltaModel.inverse_dynamics`.

@@ -217,13 +217,8 @@ class _Counts:
         self.written: list[Path] = []
         self.calls: dict[str, int] = {}
         self.read_urdf: list[str] = []
-        write = robot_model.write_text_atomic
-
-        def writer(path: Any, text: str) -> Path:
-            self.written.append(Path(path))
-            return write(path, text)
-
-        monkeypatch.setattr(robot_model, "write_text_atomic", writer)
+        for name in ("write_text_atomic", "_write_plain"):  # a user's folder; a private one
+            monkeypatch.setattr(robot_model, name, self._writer(getattr(robot_model, name)))
         for name in (
             "urdf_string",
             "closures_yaml",
@@ -239,6 +234,13 @@ class _Counts:
             return build(path, *args)
 
         monkeypatch.setattr(pin, "buildModelFromUrdf", build_model)
+
+    def _writer(self, write: Any) -> Any:
+        def writer(path: Any, text: str) -> Path:
+            self.written.append(Path(path))
+            return Path(write(path, text))
+
+        return writer
 
     def _counted(self, name: str, function: Any) -> Any:
         def counted(*args: Any, **kwargs: Any) -> Any:
