@@ -37,6 +37,7 @@ __all__ = [
     "jacobian_derivative",
     "joint_velocity",
     "joint_acceleration",
+    "joint_rates",
 ]
 
 #: A given platform position x must put each ball point at l (1 +- X_TOLERANCE) from its
@@ -185,6 +186,11 @@ def jacobian_derivative(
     qb, xb, jx, jq, da, single = _jacobian_parts(q, p, x)
     dqb = _rates("dq", dq, qb.shape[0])
     _, _, dda = _geometry(qb, xb, p)
+    return _out(_derivative(jx, jq, da, dda, dqb, dq), single)
+
+
+def _derivative(jx: Array, jq: Array, da: Array, dda: Array, dqb: Array, dq: ArrayLike) -> Array:
+    """dJ/dt (N, 3, 3) from the Jacobian's parts (:func:`jacobian_derivative`)."""
     with np.errstate(over="ignore", invalid="ignore"):
         jac = np.linalg.solve(jx, jq[:, :, None] * np.eye(3)[None])
         xdot = np.einsum("nij,nj->ni", jac, dqb)
@@ -192,17 +198,54 @@ def jacobian_derivative(
         djq = np.einsum("nij,nij->ni", dn, da) + np.einsum("nij,nij->ni", jx, dda) * dqb
         rhs = djq[:, :, None] * np.eye(3)[None] - dn @ jac
         out = np.linalg.solve(jx, rhs) if np.isfinite(rhs).all() else rhs
-    return _out(finite_result(out, "dq", dq, "dJ/dt"), single)
+    return finite_result(out, "dq", dq, "dJ/dt")
 
 
 def joint_velocity(q: ArrayLike, xdot: ArrayLike, params: DeltaParameters | None = None) -> Array:
     """dq/dt [rad/s] for a platform velocity dX/dt [m/s] (one row or one per state) at q."""
     jinv = inverse_jacobian(q, params)
     jinv_b = jinv[None] if jinv.ndim == 2 else jinv
+    out = _velocity(jinv_b, xdot)
+    return out[0] if jinv.ndim == 2 else out
+
+
+def _velocity(jinv_b: Array, xdot: ArrayLike) -> Array:
     xd = _rates("xdot", xdot, jinv_b.shape[0])
     with np.errstate(over="ignore", invalid="ignore"):
-        out = finite_result(np.einsum("nij,nj->ni", jinv_b, xd), "xdot", xdot, "J^-1 dX/dt")
-    return out[0] if jinv.ndim == 2 else out
+        return finite_result(np.einsum("nij,nj->ni", jinv_b, xd), "xdot", xdot, "J^-1 dX/dt")
+
+
+def _acceleration(
+    jinv_b: Array, djac_b: Array, dqb: Array, xdd: Array, dq: ArrayLike, xddot: ArrayLike
+) -> Array:
+    with np.errstate(over="ignore", invalid="ignore"):
+        drift = finite_result(np.einsum("nij,nj->ni", djac_b, dqb), "dq", dq, "dJ/dt dq/dt")
+        rhs = finite_result(xdd - drift, "xddot", xddot, "d2X/dt2 - dJ/dt dq/dt")
+        return finite_result(np.einsum("nij,nj->ni", jinv_b, rhs), "xddot", xddot, "d2q/dt2")
+
+
+def joint_rates(
+    q: ArrayLike, xdot: ArrayLike, xddot: ArrayLike, params: DeltaParameters | None = None
+) -> tuple[Array, Array]:
+    """(dq/dt [rad/s], d2q/dt2 [rad/s^2]) of N states (N, 3) at once: :func:`joint_velocity`
+    then :func:`joint_acceleration` with the forward kinematics, the geometry and the
+    singularity checks of q computed once instead of three times (the same numbers to the
+    bit); ``xdot`` [m/s] and ``xddot`` [m/s^2] one row or one per state."""
+    p = as_params(params)
+    qb, single = _as_batch(q, "q")
+    if single:
+        dq1 = joint_velocity(q, xdot, p)
+        return dq1, joint_acceleration(q, dq1, xddot, p)
+    xb = _positions(qb, None, p, single)
+    n_i, da, dda = _geometry(qb, xb, p)
+    jq = np.einsum("nij,nij->ni", n_i, da)
+    _check_singular(qb, jq, n_i, p, single)
+    jinv_b = n_i / jq[:, :, None]
+    dq = _velocity(jinv_b, xdot)
+    n = qb.shape[0]
+    dqb, xdd = _rates("dq", dq, n), _rates("xddot", xddot, n)
+    djac_b = _derivative(n_i, jq, da, dda, dqb, dqb)
+    return dq, _acceleration(jinv_b, djac_b, dqb, xdd, dqb, xddot)
 
 
 def joint_acceleration(
@@ -216,8 +259,5 @@ def joint_acceleration(
     dqb, xdd = _rates("dq", dq, n), _rates("xddot", xddot, n)
     djac = jacobian_derivative(q, dqb[0] if jinv.ndim == 2 else dqb, params)
     djac_b = djac[None] if djac.ndim == 2 else djac
-    with np.errstate(over="ignore", invalid="ignore"):
-        drift = finite_result(np.einsum("nij,nj->ni", djac_b, dqb), "dq", dq, "dJ/dt dq/dt")
-        rhs = finite_result(xdd - drift, "xddot", xddot, "d2X/dt2 - dJ/dt dq/dt")
-        out = finite_result(np.einsum("nij,nj->ni", jinv_b, rhs), "xddot", xddot, "d2q/dt2")
+    out = _acceleration(jinv_b, djac_b, dqb, xdd, dq, xddot)
     return out[0] if jinv.ndim == 2 else out

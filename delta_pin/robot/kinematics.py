@@ -26,6 +26,7 @@ from .jacobians import (
     jacobian,
     jacobian_derivative,
     joint_acceleration,
+    joint_rates,
     joint_velocity,
     singularity_measures,
 )
@@ -60,6 +61,7 @@ __all__ = [
     "jacobian_derivative",
     "joint_velocity",
     "joint_acceleration",
+    "joint_rates",
     "reachability",
     "is_reachable",
     "sample_workspace",

@@ -269,8 +269,7 @@ class CartesianTrajectory:
 
     def _joints(self, x: Array, dx: Array, ddx: Array) -> tuple[Array, Array, Array]:
         q = kinematics.inverse_kinematics(x, self.params)
-        dq = kinematics.joint_velocity(q, dx, self.params)
-        ddq = kinematics.joint_acceleration(q, dq, ddx, self.params)
+        dq, ddq = kinematics.joint_rates(q, dx, ddx, self.params)
         return q, dq, ddq
 
     def time_grid(

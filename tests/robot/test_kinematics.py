@@ -102,6 +102,41 @@ def test_joint_acceleration_inverts_eq_11(points: np.ndarray) -> None:
     np.testing.assert_allclose(kin.joint_acceleration(q, dq, xdd), ddq, atol=1e-9)
 
 
+def test_joint_rates_are_velocity_then_acceleration_to_the_bit(points: np.ndarray) -> None:
+    """joint_rates computes FK, geometry and checks once; the numbers are the two calls'."""
+    rng = np.random.default_rng(11)
+    q = kin.inverse_kinematics(points[:200])
+    xd, xdd = rng.normal(size=q.shape), rng.normal(size=q.shape)
+    dq = kin.joint_velocity(q, xd)
+    ddq = kin.joint_acceleration(q, dq, xdd)
+    got = kin.joint_rates(q, xd, xdd)
+    assert np.array_equal(got[0], dq) and np.array_equal(got[1], ddq)
+    # one state, and one rate broadcast over every state
+    one = kin.joint_rates(q[0], xd[0], xdd[0])
+    assert np.array_equal(one[0], dq[0]) and np.array_equal(one[1], ddq[0])
+    many = kin.joint_rates(q, xd[0], xdd[0])
+    assert np.array_equal(many[0], kin.joint_velocity(q, xd[0]))
+
+
+def test_joint_rates_refuse_what_the_two_calls_refuse() -> None:
+    d = np.array([1.0, 0.0, -0.8]) / np.linalg.norm([1.0, 0.0, -0.8])
+    lo, hi = 0.3, 2.0
+    for _ in range(80):  # the workspace's boundary along a ray: a serial singularity
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if (kin.reachability(mid * d) <= 0).all() else (lo, mid)
+    q = np.stack([kin.inverse_kinematics([0.05, 0.0, -0.6]), kin.inverse_kinematics(lo * d)])
+    with pytest.raises(SingularityError) as info:
+        kin.joint_rates(q, np.zeros((2, 3)), np.zeros((2, 3)))
+    assert info.value.kind == "serial"
+    q = q[:1]
+    with pytest.raises(InvalidInputError) as info:
+        kin.joint_rates(q, [[1e308, 1e308, 1e308]], np.zeros((1, 3)))
+    assert info.value.name == "xdot"
+    with pytest.raises(InvalidInputError) as info:
+        kin.joint_rates(q, np.zeros((1, 3)), [[1e308, -1e308, 1e308]])
+    assert info.value.name == "xddot"
+
+
 @settings(max_examples=300, deadline=None)
 @given(
     r=st.floats(0.0, 0.35),
