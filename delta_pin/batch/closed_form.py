@@ -32,6 +32,7 @@ whether the state assembles (:data:`OK`, :data:`NO_ASSEMBLY`, :data:`SERIAL`,
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -101,6 +102,7 @@ HELPERS = (
     "_sym_times",
     "_kinematics",
     "_column",
+    "_rod",
     "_row",
     "_body",
     "_chain",
@@ -396,6 +398,44 @@ def _row(
     g_out[a] -= mass * _dot(va, grav)
 
 
+def _rod(
+    robot: np.ndarray,
+    k: int,
+    s: float,
+    c: float,
+    x: tuple[float, float, float],
+    jac: tuple[float, float, float, float, float, float, float, float, float],
+) -> tuple[Any, ...]:
+    """Chain k's rod geometry (s, c: sin q_k, cos q_k; X [m]; J): u, v (its radial and
+    tangent axes), dA_k/dq_k, the rods' direction d = (P_k - A_k) / l, its columns
+    d d / d q_j, d.u, d.v, d.z, 1 / cos^2 theta_2, d psi / d d and d psi / d q_j (psi =
+    atan2(-d.u, -d.z), the rod's angle about v: elbow joint 1 + q_k + the hang angle;
+    sin theta_2 = d.v, elbow joint 2)."""
+    base = CHAINS_AT + k * CHAIN_SIZE
+    big_l, ll, rb, rp = robot[L_AT], robot[LL_AT], robot[RB_AT], robot[RP_AT]
+    ux, uy = robot[base], robot[base + 1]
+    u = (ux, uy, 0.0)
+    v = (-uy, ux, 0.0)
+    rad = rb + big_l * c
+    elbow = (rad * ux, rad * uy, -big_l * s)  # A_k
+    da = (-big_l * s * ux, -big_l * s * uy, -big_l * c)  # dA_k / dq_k
+    inv = 1.0 / ll
+    d = (
+        (x[0] + rp * ux - elbow[0]) * inv,
+        (x[1] + rp * uy - elbow[1]) * inv,
+        (x[2] - elbow[2]) * inv,
+    )
+    col0 = _column(jac, 0, k, da, inv)  # d d / d q_j
+    col1 = _column(jac, 1, k, da, inv)
+    col2 = _column(jac, 2, k, da, inv)
+    du, dv, dz = _dot(d, u), _dot(d, v), d[2]
+    c2sq = du * du + dz * dz
+    rc = 1.0 / c2sq
+    avec = (dz * ux * rc, dz * uy * rc, -du * rc)
+    psi_j = (_dot(avec, col0), _dot(avec, col1), _dot(avec, col2))
+    return u, v, da, d, col0, col1, col2, du, dv, dz, rc, avec, psi_j
+
+
 def _chain(
     robot: np.ndarray,
     k: int,
@@ -411,14 +451,10 @@ def _chain(
 ) -> None:
     """Add chain k's arm, cross link and rod pair (s, c: sin q_k, cos q_k)."""
     base = CHAINS_AT + k * CHAIN_SIZE
-    big_l, ll, rb, rp = robot[L_AT], robot[LL_AT], robot[RB_AT], robot[RP_AT]
+    big_l = robot[L_AT]
     ux, uy = robot[base], robot[base + 1]
-    u = (ux, uy, 0.0)
-    v = (-uy, ux, 0.0)
     dqk = dq[k]
-    rad = rb + big_l * c
-    elbow = (rad * ux, rad * uy, -big_l * s)  # A_k
-    da = (-big_l * s * ux, -big_l * s * uy, -big_l * c)  # dA_k / dq_k
+    u, v, da, d, col0, col1, col2, du, dv, dz, rc, avec, psi_j = _rod(robot, k, s, c, x, jac)
     dda = (-big_l * c * ux, -big_l * c * uy, big_l * s)  # d2A_k / dq_k^2
     # the arm: frame R_z(phi) R_y(q_k), turning about its own y axis v: its inertia about
     # the motor axis I_yy + m (c_x^2 + c_z^2) and the armature; no bias (a fixed axis); the
@@ -429,13 +465,8 @@ def _chain(
     r = _frame((c * ux, c * uy, -s), v, (s * ux, s * uy, c), (cx, cy, cz))
     grav = (robot[GRAVITY_AT], robot[GRAVITY_AT + 1], robot[GRAVITY_AT + 2])
     g_out[k] -= mass * _dot(_cross(v, r), grav)
-    # the rods' direction d = (P_k - A_k) / l and its rates
-    inv = 1.0 / ll
-    d = (
-        (x[0] + rp * ux - elbow[0]) * inv,
-        (x[1] + rp * uy - elbow[1]) * inv,
-        (x[2] - elbow[2]) * inv,
-    )
+    # the rods' direction's rates
+    inv = 1.0 / robot[LL_AT]
     xd = (
         jac[0] * dq[0] + jac[1] * dq[1] + jac[2] * dq[2],
         jac[3] * dq[0] + jac[4] * dq[1] + jac[5] * dq[2],
@@ -445,16 +476,6 @@ def _chain(
     dd = (dd[0] * inv, dd[1] * inv, dd[2] * inv)  # d'
     ddd = _axpy(-dqk * dqk, dda, djdq)
     ddd = (ddd[0] * inv, ddd[1] * inv, ddd[2] * inv)  # d'' at ddq = 0
-    col0 = _column(jac, 0, k, da, inv)  # d d / d q_j
-    col1 = _column(jac, 1, k, da, inv)
-    col2 = _column(jac, 2, k, da, inv)
-    # psi = atan2(-d.u, -d.z): the rod's angle about v (elbow joint 1 + q_k + hang angle);
-    # sin(theta_2) = d.v (elbow joint 2); a = d psi / d d
-    du, dv, dz = _dot(d, u), _dot(d, v), d[2]
-    c2sq = du * du + dz * dz
-    rc = 1.0 / c2sq
-    avec = (dz * ux * rc, dz * uy * rc, -du * rc)
-    psi_j = (_dot(avec, col0), _dot(avec, col1), _dot(avec, col2))
     psi_d = _dot(avec, dd)
     du_d, dv_d, dz_d = _dot(dd, u), _dot(dd, v), dd[2]
     du_dd, dz_dd = _dot(ddd, u), ddd[2]

@@ -80,15 +80,13 @@ def unbatchable(config: RunConfig) -> str | None:
     plant with RK4 and the simplified plant with every scheme, every built-in controller
     (PD, PID, PD + BSNN, and PD + gravity and computed torque on the paper's or the full
     model, with its model errors and assumed payload), payloads and their schedules, the
-    torque limit, motor friction and the encoder."""
+    torque limit, the motors' and the passive joints' friction and the encoder."""
     if config.plant not in ("full", "simplified"):
         return f"the {config.plant} plant runs on the single-case path"
     if config.controller not in KINDS:
         return f"the controller {config.controller!r} runs on the single-case path"
     if config.plant == "full" and config.integrator != "rk4":
         return f"the {config.integrator} integrator runs on the single-case path"
-    if config.friction_passive_viscous_Nms_rad != 0.0:
-        return "the passive joints' friction runs on the single-case path"
     if config.plant_options:
         return f"the plant options {sorted(config.plant_options)} run on the single-case path"
     return None
@@ -323,7 +321,8 @@ def _or_inf(value: float | None) -> float:
 
 def _friction(config: RunConfig) -> list[float]:
     cv, cc = config.friction_viscous_Nms_rad, config.friction_coulomb_Nm
-    return [cv, cv, cv, cc, cc, cc, config.friction_smoothing_rad_s]
+    return [cv, cv, cv, cc, cc, cc, config.friction_smoothing_rad_s,
+            config.friction_passive_viscous_Nms_rad]  # fmt: skip
 
 
 def _outcome(
@@ -515,7 +514,7 @@ def run_with(
         np.array([_or_inf(p.config.torque_limit_Nm) for p in cases]),
         np.array([_friction(p.config) for p in cases]),
         np.array([[p.params.q_min, p.params.q_max, 1.0] for p in cases]),
-        np.empty((n_rob, 19, 3)),
+        np.empty((n_rob, 23, 3)),
     )
     status = np.zeros(n_rob, dtype=np.int64)
     t_plant, t_end = np.zeros(n_rob), np.zeros(n_rob)

@@ -50,7 +50,7 @@ except ImportError as _exc:  # numba missing: the sweeps fall back (docs/install
         "numba", "the compiled batch engine", "pip install numba"
     ) from _exc
 from . import closed_form as cf
-from . import control, loop, model_based, simplified, summary
+from . import control, loop, model_based, passive, simplified, summary
 
 __all__ = [
     "COMPILE_MESSAGE",
@@ -78,6 +78,7 @@ COMPILE_MESSAGE = "delta-pin: compiling the batch kernels (first use, cached on 
 #: helper were a sixth of a dynamics call and a quarter of a plant step (docs/batch.md).
 _BORROWING: dict[str, frozenset[str]] = {
     cf.__name__: frozenset({"dynamics", "forward_dynamics_into", "position_into"}),
+    passive.__name__: frozenset(passive.HELPERS),
     loop.__name__: frozenset({"friction_torque", "_acc", "full_rk4", "full_step",
                               "simplified_code", "plant_period", "_run_one"}),
     control.__name__: frozenset(control.HELPERS),
@@ -100,7 +101,7 @@ def _sources_digest() -> str:
     import hashlib
 
     h = hashlib.sha256()
-    for mod in (cf, control, loop, model_based, simplified, summary):
+    for mod in (cf, control, loop, model_based, passive, simplified, summary):
         h.update(Path(mod.__file__ or "").read_bytes())
     h.update(Path(__file__).read_bytes())
     return h.hexdigest()[:12]
@@ -112,13 +113,14 @@ _DIGEST = _sources_digest()
 #: dynamics call about 20 % cheaper for 10 % more compile time. The small helpers on tuples
 #: LLVM inlines by itself; inlining them at numba's level too, or the dynamics into the
 #: plant step, tripled the compile time (docs/batch.md).
-_INLINE = frozenset({"_row", "_body", "_chain", "_kinematics", "_world_inertia"})
+_INLINE = frozenset({"_row", "_body", "_chain", "_rod", "_kinematics", "_world_inertia"})
 # one namespace for every compiled function: each module's names, then the compiled builds
 _namespace: dict[str, Any] = {
     **vars(summary),
     **vars(control),
     **vars(model_based),
     **vars(loop),
+    **vars(passive),
     **vars(cf),
 }
 _namespace["prange"] = numba.prange
@@ -189,6 +191,8 @@ for _name in model_based.HELPERS[:-1]:
 model_torque = _compiled("model_torque", model_based)
 paper_model_terms = _simplified["model_terms"]
 paper_model_gravity = _simplified["model_gravity"]
+for _name in passive.HELPERS:
+    _compiled(_name, passive)
 for _name in summary.HELPERS:
     _compiled(_name, summary)
 for _name in loop.HELPERS[:-2]:

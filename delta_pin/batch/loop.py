@@ -24,6 +24,7 @@ from . import simplified as sp
 from .closed_form import OK, forward_dynamics_into, position_into
 from .control import COMPUTED_TORQUE, PD, PD_BSNN, PID, pd_torque, pdbsnn_torque, pid_torque
 from .model_based import model_torque
+from .passive import passive_damping
 from .simplified import plant_step as simplified_step
 from .summary import accumulate
 
@@ -62,9 +63,10 @@ REASONS: dict[int, str] = {
     KINEMATICS: "the state left the region where the kinematics exist",
     CONTROLLER: "the controller refused a non-finite state",
 }
-#: Friction parameters of one robot, shape (7,): viscous (3) [N m s/rad], Coulomb (3)
-#: [N m], smoothing [rad/s].
-FRICTION_SIZE = 7
+#: Friction parameters of one robot, shape (8,): the motors' viscous (3) [N m s/rad] and
+#: Coulomb (3) [N m] friction, its smoothing [rad/s], the passive joints' viscous friction
+#: [N m s/rad] (the full plant's).
+FRICTION_SIZE = 8
 
 
 def friction_torque(fric: np.ndarray, dq: np.ndarray, out: np.ndarray) -> None:
@@ -86,14 +88,28 @@ def _acc(
     ddq: np.ndarray,
     w: np.ndarray,
 ) -> int:
-    """ddq [rad/s^2] under the held torques tau plus the friction at dq; ``w`` (8, 3) the
-    scratch (rows 0-4: M, c, G; 5: X; 6-7: the friction and the torques)."""
+    """ddq [rad/s^2] under the held torques tau plus the friction at dq: the motors' and,
+    with fric[7] > 0, the passive joints' (-fric[7] D(q) dq,
+    :func:`~delta_pin.batch.passive.passive_damping`); ``w`` (23, 3) the scratch (rows
+    0-4: M, c, G; 5: X; 6-7: the friction and the torques; 19-21: D; 22: zeros)."""
     t = tau
     if frictional:
         friction_torque(fric, dq, w[6])
         t = w[7]
         for j in range(3):
             t[j] = tau[j] + w[6, j]
+        cp = fric[7]
+        if cp > 0.0:
+            dmat = w[19:22]
+            for j in range(3):
+                w[22, j] = 0.0
+            st = passive_damping(robot, q, w[22], dmat)
+            if st != OK:
+                for j in range(3):
+                    ddq[j] = math.nan
+                return st
+            for j in range(3):
+                t[j] -= cp * (dmat[j, 0] * dq[0] + dmat[j, 1] * dq[1] + dmat[j, 2] * dq[2])
     return forward_dynamics_into(robot, q, dq, t, ddq, w[5], w[0:3], w[3], w[4])
 
 
@@ -111,7 +127,7 @@ def full_rk4(
 ) -> int:
     """One RK4 step of dt [s] of the reduced dynamics (the plants' scheme, the same
     operations in the same order as :func:`~delta_pin.dynamics.schemes.rk4` on three
-    floats) into q_out, dq_out; the status of the dynamics. ``w`` (16, 3) the scratch."""
+    floats) into q_out, dq_out; the status of the dynamics. ``w`` (23, 3) the scratch."""
     k1, k2, k3, k4 = w[8], w[9], w[10], w[11]
     qs, v2, v3, v4 = w[12], w[13], w[14], w[15]
     h = 0.5 * dt
@@ -160,7 +176,7 @@ def full_step(
 ) -> int:
     """One plant step of the full plant in place (q, dq): the torque limit's clip (inf:
     none), RK4, the finiteness and the joint-range checks of
-    :meth:`~delta_pin.dynamics.FullPlant.step`; a status of this module. ``w`` (19, 3) the
+    :meth:`~delta_pin.dynamics.FullPlant.step`; a status of this module. ``w`` (23, 3) the
     scratch."""
     t, qn, dqn = w[16], w[17], w[18]
     for j in range(3):
@@ -274,7 +290,7 @@ def advance(
         side = loaded[i]
         out9 = np.empty(9)
         frictional = False
-        for j in range(6):
+        for j in (0, 1, 2, 3, 4, 5, 7):
             if fric[i, j] != 0.0:
                 frictional = True
         code, t, t_fail = plant_period(
@@ -347,7 +363,7 @@ def run_loop(
     start (at rest); ref_q, ref_dq[ref_of[i]] the reference [rad], [rad/s] on the control
     grid, n_periods[i] of its samples used; on[i, k] the payload flag of period k; dt[i]
     the plant step [s], substeps[i] plant steps a period; limit[i] the torque limit [N m]
-    (inf: none); fric[i] (7,) the friction (all zero: none); q_range[i] = (q_min, q_max,
+    (inf: none); fric[i] (8,) the friction (all zero: none); q_range[i] = (q_min, q_max,
     1.0 when checked) [rad]; max_error[i] the divergence threshold [rad] (inf: none);
     resolution[i] the encoder step [rad] (0: exact), with ``noisy`` noise_q[i, k] and
     noise_dq[i, k] its noise [rad], [rad/s] (N, periods, 3); kind[i], gains[i], state[i] the
@@ -368,7 +384,7 @@ def run_loop(
     """
     n_rob = q0.shape[0]
     for i in prange(n_rob):
-        scratch = np.zeros((40, 3))  # the robot's state, readings, errors, torques, work
+        scratch = np.zeros((44, 3))  # the robot's state, readings, errors, torques, work
         scratch[0] = q0[i]  # the true angles (row 1, the velocities: zeros)
         _run_one(
             i, scratch, plant_kind, robots, plants, q0, ref_q, ref_dq, ref_of, n_periods, on,
@@ -427,7 +443,7 @@ def _run_one(
     n_win: np.ndarray,
     acc: np.ndarray,
 ) -> None:
-    """Robot i of :func:`run_loop` (its arguments), in the robot's ``scratch`` (40, 3): rows
+    """Robot i of :func:`run_loop` (its arguments), in the robot's ``scratch`` (44, 3): rows
     0-1 the true angles and velocities (q0[i] and zeros at the start), then the readings,
     errors, torque, the controller's terms, X, the plant's and the model's work, zeros
     (compiled without numba's runtime: no array here is reference counted, :mod:`.kernels`)."""
@@ -435,9 +451,9 @@ def _run_one(
     qm, dqm, e, de = scratch[2], scratch[3], scratch[4], scratch[5]
     tau, terms, x = scratch[6], scratch[7:9], scratch[9]
     out9 = scratch[10:13].reshape(9)
-    work = scratch[13:32]
-    mwork = scratch[32:39]
-    zero = scratch[39]
+    work = scratch[13:36]
+    mwork = scratch[36:43]
+    zero = scratch[43]
     r = ref_of[i]
     n = n_periods[i]
     loaded = on[i, 0]
@@ -446,7 +462,7 @@ def _run_one(
     pa = plants[i, side]
     lim2 = max_error[i] * max_error[i]
     frictional = False
-    for j in range(6):
+    for j in (0, 1, 2, 3, 4, 5, 7):
         if fric[i, j] != 0.0:
             frictional = True
     code = RUNNING

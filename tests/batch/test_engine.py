@@ -67,6 +67,11 @@ FAST = [
     RunConfig(plant="full", controller="pd", encoder_bits=14, encoder_noise_rad=1e-5,
               encoder_velocity_noise_rad_s=1e-3, seed=7, control_rate_hz=2000.0,
               duration_s=0.6),
+    RunConfig(plant="full", controller="pd-gravity", friction_passive_viscous_Nms_rad=0.05,
+              duration_s=0.6),
+    RunConfig(plant="full", controller="pd-bsnn", scenario=2, mass_model="lumped",
+              friction_passive_viscous_Nms_rad=0.02, friction_viscous_Nms_rad=0.01,
+              duration_s=0.6),
 ]  # fmt: skip
 
 
@@ -122,9 +127,8 @@ def test_a_diverging_case_stops_where_the_single_path_does_and_the_others_go_on(
 
 def test_what_cannot_be_batched_runs_on_the_single_path() -> None:
     configs = [
-        RunConfig(plant="full", controller="pd-gravity", friction_passive_viscous_Nms_rad=1e-3,
-                  duration_s=0.3),
         RunConfig(plant="full", controller="pd", integrator="midpoint", duration_s=0.3),
+        RunConfig(plant="full", controller="pd", integrator="semi-implicit", duration_s=0.3),
     ]  # fmt: skip
     for config in configs:
         assert unbatchable(config) is not None

@@ -24,6 +24,7 @@ from delta_pin.batch import (
     SHAPE,
     batch_dynamics,
     batch_forward_dynamics,
+    passive,
     robot_array,
     robot_array_of,
 )
@@ -492,3 +493,33 @@ def test_the_first_compile_is_announced_once_and_a_cached_run_is_silent(tmp_path
     assert first.stderr.count(kn.COMPILE_MESSAGE) == 1, first.stderr
     assert kn.COMPILE_MESSAGE not in second.stderr, second.stderr
     assert first.stdout == second.stdout
+
+
+@pytest.mark.parametrize("name", list(ROBOTS))
+def test_the_passive_joints_damping_is_pinocchio_s_passive_velocity_map(name: str) -> None:
+    """D(q) = G_p^T G_p of the passive joints (elbows and platform slides) against
+    DeltaModel.passive_velocity_map's rows at random states, and the compiled kernel equal
+    to its twin to the bit: the motors' torques of the passive joints' viscous friction."""
+    params = ROBOTS[name]
+    dm = DeltaModel.load(params)
+    r = robot_array_of(dm)
+    compiled = kn._namespace["passive_damping"]
+    rng = np.random.default_rng(17)
+    zero, x, d, dc = np.zeros(3), np.empty(3), np.empty((3, 3)), np.empty((3, 3))
+    worst, n = 0.0, 0
+    while n < 100:
+        q = rng.uniform(params.q_min, params.q_max, 3)
+        if cf.platform_position(r, q, x) != OK:
+            continue
+        try:
+            g = dm.passive_velocity_map(dm.assemble(q))[dm.passive_v]
+        except AssemblyError:
+            continue
+        assert passive.passive_damping(r, q, zero, d) == OK
+        assert compiled(r, q, zero, dc) == OK and np.array_equal(d, dc)
+        worst = max(worst, _rel(d, g.T @ g))
+        n += 1
+    assert worst < 1e-12, worst
+    folded = np.array([3.0, 0.0, 0.0])  # arm 1 folded back over the base: no assembly
+    for f in (passive.passive_damping, compiled):
+        assert f(r, folded, zero, d) == NO_ASSEMBLY and np.isnan(d).all()
