@@ -515,7 +515,8 @@ def test_the_command_dry_run_and_its_errors(
     assert runner(args) == 0
     text = capsys.readouterr().out
     assert text.startswith("12 cases (0 already done, 12 to run)")
-    assert re.search(r"estimated wall time \d+(\.\d)? s on 2 workers", text)
+    # the figure is a measurement (a probe): its unit follows its size, s or min
+    assert re.search(r"estimated wall time \d+(\.\d)? (s|min) on 2 workers", text)
     assert not (tmp_path / "o").exists()
     bad = tmp_path / "bad.toml"
     bad.write_text("[grid]\nspeed_scale = []\ncontroller = ['pd']\n")
