@@ -521,7 +521,7 @@ def run_with(
     lim2 = np.array([p.config.max_error_rad**2 for p in cases])
     rec = {k: np.zeros((n_rob, n, 3)) for k in ("q", "qt", "dq", "tau", "x")}
     n_done = np.full(n_rob, n, dtype=np.int64)
-    x = np.empty(3)
+    x = np.empty((n_rob, 3))
     controller.reset(n_rob)
     t0 = time.perf_counter()
     for k in range(n):
@@ -541,12 +541,11 @@ def run_with(
             raise InvalidParameterError("tau", tau.shape, f"torques of shape ({n_rob}, 3)")
         for r in np.flatnonzero(alive & ~np.isfinite((tau * tau).sum(axis=1))):
             alive[r], n_done[r], status[r], t_end[r] = False, k, loop.TORQUE, ref.t[k]
-        for r in np.flatnonzero(alive):
-            if kind == loop.FULL:
-                kernels.platform_position(robots[r, loaded[r]], q[r], x)
-                rec["x"][r, k] = x
-            rec["q"][r, k] = rec["qt"][r, k] = q[r]
-            rec["dq"][r, k], rec["tau"][r, k] = dq[r], tau[r]
+        if kind == loop.FULL:
+            kernels.positions(robots, loaded, q, alive, x)
+            rec["x"][alive, k] = x[alive]
+        rec["q"][alive, k] = rec["qt"][alive, k] = q[alive]
+        rec["dq"][alive, k], rec["tau"][alive, k] = dq[alive], tau[alive]
         if k == n - 1:
             break
         was = alive.copy()

@@ -66,6 +66,7 @@ __all__ = [
     "paper_model_terms",
     "paper_model_gravity",
     "advance",
+    "positions",
     "run_loop",
 ]
 
@@ -89,7 +90,9 @@ _BORROWING: dict[str, frozenset[str]] = {
 #: numba's option for it (a CPU target option since numba 0.4x; without it, every function
 #: keeps the runtime: the same results, slower)
 _NRT_OPTION = hasattr(numba_options.DefaultOptions, "_nrt")
-_PARALLEL = frozenset({"dynamics_batch", "forward_dynamics_batch", "run_loop", "advance"})
+_PARALLEL = frozenset(
+    {"dynamics_batch", "forward_dynamics_batch", "run_loop", "advance", "positions"}
+)
 
 
 def _sources_digest() -> str:
@@ -198,4 +201,5 @@ for _name in summary.HELPERS:
 for _name in loop.HELPERS[:-2]:
     _compiled(_name, loop)
 advance = _compiled("advance", loop)
+positions = _namespace["positions"]
 run_loop = _compiled("run_loop", loop)

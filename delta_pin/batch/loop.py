@@ -46,6 +46,7 @@ __all__ = [
     "SIMPLIFIED",
     "plant_period",
     "advance",
+    "positions",
     "run_loop",
 ]
 
@@ -307,6 +308,18 @@ def advance(
             loaded[i] = on[i, k + 1]
 
 
+def positions(
+    robots: np.ndarray, loaded: np.ndarray, q: np.ndarray, alive: np.ndarray, x_out: np.ndarray
+) -> None:
+    """The platform centre X [m] of each live robot i at q[i] into x_out[i] (N, 3), from
+    its robot array with or without the payload (``loaded[i]``); :func:`run_with`'s record
+    of a control period (:func:`delta_pin.batch.engine.run_with`)."""
+    zero = np.zeros(3)
+    for i in prange(q.shape[0]):
+        if alive[i]:
+            position_into(robots[i, loaded[i]], q[i], zero, x_out[i])
+
+
 def run_loop(
     plant_kind: int,
     robots: np.ndarray,
@@ -541,5 +554,5 @@ prange = range
 #: The functions :mod:`.kernels` compiles, in order (each may call the ones before).
 HELPERS: tuple[str, ...] = (
     "friction_torque", "_acc", "full_rk4", "full_step", "simplified_code", "plant_period",
-    "_run_one", "advance", "run_loop",
+    "_run_one", "positions", "advance", "run_loop",
 )  # fmt: skip
