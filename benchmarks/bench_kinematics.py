@@ -1,14 +1,18 @@
 """Cost of the closed-form kinematics per point: one point at a time and vectorised.
 
-Run: python benchmarks/bench_kinematics.py [--points 100000]
+Run: python benchmarks/bench_kinematics.py [--points 100000] [--json PATH]
 Prints microseconds per point (best of several repeats; the machine is noisy,
-so compare the ratios printed in one run, not figures across runs).
+so compare the ratios printed in one run, not figures across runs); ``--json PATH`` also
+writes them (docs/results/bench_kinematics.json is the file the kinematics page's table is
+written from, by scripts/tables.py).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 import timeit
+from pathlib import Path
 
 from delta_pin import kinematics as kin
 
@@ -20,6 +24,7 @@ def best(fn, number: int, repeat: int = 5) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--points", type=int, default=100_000)
+    parser.add_argument("--json", type=Path, metavar="PATH", help="write the figures here too")
     args = parser.parse_args()
     x = kin.sample_workspace(args.points, seed=0)
     q = kin.inverse_kinematics(x)
@@ -44,6 +49,24 @@ def main() -> None:
         print(f"{name:45s} {seconds * 1e6:10.3f}")
     ik, fk = rows[0][1] / rows[4][1], rows[1][1] / rows[5][1]
     print(f"vectorised speed-up, IK: {ik:.0f}x, FK: {fk:.0f}x")
+    if args.json:
+        sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
+        from results_file import write_results
+
+        us = [round(seconds * 1e6, 4) for _, seconds in rows]
+        operations = {
+            "inverse_kinematics": {"one_point_us": us[0], "vectorised_us_per_point": us[4]},
+            "forward_kinematics": {
+                "one_point_us": us[1],
+                "one_point_lean_float_path_us": us[2],
+                "vectorised_us_per_point": us[5],
+            },
+            "jacobian": {"one_point_us": us[3], "vectorised_us_per_point": us[6]},
+        }
+        write_results(
+            args.json,
+            {"points": args.points, "one_point_calls": 2000, "operations": operations},
+        )
 
 
 if __name__ == "__main__":

@@ -475,11 +475,98 @@ def study_scenario2() -> str:
 # --- benchmark results files --------------------------------------------------------
 
 
+def _made_by(name: str) -> str:
+    """The line under a table written from ``docs/results/NAME.json``: the file, the command
+    that wrote it and the machine it ran on (scripts/results_file.py records them)."""
+    m = _json(RESULTS / f"{name}.json")["made_by"]
+    load = m["load_average_1_5_15_min"][0]
+    return (
+        f"\nWritten from `docs/results/{name}.json` (`{m['command']}`; {m['cpu_count']} CPUs, "
+        f"load average {load:g}; Python {m['versions']['python']}, pin "
+        f"{m['versions'].get('pin', '?')}).\n"
+    )
+
+
+def kinematics_cost() -> str:
+    """``bench_kinematics.py --json``: microseconds per point, one point and vectorised."""
+    data = _json(RESULTS / "bench_kinematics.json")
+    names = {
+        "inverse_kinematics": "inverse kinematics",
+        "forward_kinematics": "forward kinematics",
+        "jacobian": "Jacobian",
+    }
+    ops = data["operations"]
+    rows = [
+        [label, f"{ops[k]['one_point_us']:.3g}", f"{ops[k]['vectorised_us_per_point']:.2g}"]
+        for k, label in names.items()
+    ]
+    lean = ops["forward_kinematics"]["one_point_lean_float_path_us"]
+    rows.append(["forward kinematics, `forward_kinematics_one` (floats)", f"{lean:.2g}", ""])
+    header = ["operation", "one point [us]", f"vectorised over {data['points']:g} points [us]"]
+    return _table(header, rows) + _made_by("bench_kinematics")
+
+
+def _mujoco_part(title: str) -> str:
+    text = MUJOCO_RESULTS.read_text(encoding="utf-8")
+    return text.split(title, 1)[1].split("\n\n", 1)[0]
+
+
+EXTRAPOLATED = r"dt = ([\d.e-]+) s; order ([\d.]+) extrapolates to dt ~ ([\d.e-]+) s, ~([\d.]+)"
+
+
+def mujoco_matched_accuracy() -> str:
+    """Section (a) of benchmarks/RESULTS_mujoco.txt: each scheme at the largest step with
+    error <= the tolerance (or where order 1 extrapolates it), and the ratios ours / MuJoCo."""
+    part = _mujoco_part("(a) Cost per simulated second")
+    calls = {"midpoint": "2 calls a step", "rk4": "4 calls; the default"}
+    rows, costs = [], {}
+    for line in part.splitlines():
+        words = line.split()
+        if len(words) < 3 or words[0] not in ("ours", "MuJoCo"):
+            continue
+        sim, integ = words[0], words[1]
+        label = f"{sim}, {'RK4' if integ == 'rk4' else integ}"
+        if integ in calls and sim == "ours":
+            label += f" ({calls[integ]})"
+        if words[2] == "not":
+            m = re.search(EXTRAPOLATED, line)
+            assert m, line
+            low, dt = 1e3 * float(m[1]), 1e6 * float(m[3])
+            step = f"not reached down to {low:g} ms; ~{dt:g} us by order {m[2]}"
+            rows.append([label, step, "> 1e-6", f"~{m[4]} (extrapolated)"])
+        else:
+            cost = float(words[4])
+            costs[(sim, integ)] = cost
+            mark = "**" if "selected" in line else ""
+            step, err = f"{1e3 * float(words[2]):g} ms", _small(float(words[3]))
+            rows.append([label, step, err, f"{mark}{cost:.3f}{mark}"])
+    ratio = re.search(r"ratio ours / MuJoCo = .* = ([\d.]+) \(target (.*?)\)", part)
+    pair = re.search(r"paired \((.*?)\): median ([\d.]+), range ([\d.]+) - ([\d.]+)", part)
+    assert ratio and pair, part
+    rows.append(
+        [
+            "**ours (selected) / MuJoCo (selected)**",
+            "",
+            "",
+            f"**{ratio[1]}** (target {ratio[2]}; {pair[1]}: median {pair[2]}, "
+            f"range {pair[3]} to {pair[4]})",
+        ]
+    )
+    rk4 = costs[("ours", "rk4")] / costs[("MuJoCo", "RK4")]
+    rows.append(["ours with the default RK4 / MuJoCo RK4", "", "", f"{rk4:.2f}"])
+    header = [
+        "at the largest step with error <= 1e-6 rad",
+        "step",
+        "error [rad]",
+        "cost [s per simulated s]",
+    ]
+    return _table(header, rows)
+
+
 def mujoco_work_precision() -> str:
     """Section (b) of benchmarks/RESULTS_mujoco.txt (``python benchmarks/bench_mujoco.py``'s
     output): error / cost per step, for the schemes the page compares."""
-    text = MUJOCO_RESULTS.read_text(encoding="utf-8")
-    part = text.split("(b) Work-precision", 1)[1].split("\n\n", 1)[0]
+    part = _mujoco_part("(b) Work-precision")
     cells: dict[tuple[str, float], str] = {}
     for line in part.splitlines()[2:]:
         words = line.split()
@@ -514,6 +601,8 @@ TABLES: dict[str, Callable[[], str]] = {
     "tools-short": tools_short,
     "tool-sections": tool_sections,
     "mujoco-work-precision": mujoco_work_precision,
+    "mujoco-matched-accuracy": mujoco_matched_accuracy,
+    "kinematics-cost": kinematics_cost,
     "paper-tables": paper_tables,
     "rest-errors": rest_errors,
     "study-baselines": study_baselines,
