@@ -11,14 +11,20 @@
 Step and bare calls are timed in short chunks, interleaved, and the best chunk of each
 counts: on a shared machine most long chunks are interrupted, short ones often are not.
 
-Run: python benchmarks/bench_plant.py
+Run: python benchmarks/bench_plant.py [--json PATH]
+
+``--json PATH`` also writes the figures (docs/results/bench_plant.json is the file the
+dynamics page's cost table is written from, by scripts/tables.py).
 """
 
 from __future__ import annotations
 
+import argparse
+import sys
 import time
 import timeit
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -50,7 +56,7 @@ def paired(
     return out[0], out[1]
 
 
-def measure(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> None:
+def measure(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> dict[str, float]:
     # the shipped defaults, divergence checks included
     plant = FullPlant(integrator=integrator)  # type: ignore[arg-type]
     plant.reset(q_act)
@@ -69,9 +75,16 @@ def measure(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> None:
         f"  {integrator:14s} bare {t_bare * 1e6:6.1f} us  step {t_step * 1e6:6.1f} us  "
         f"ratio {t_step / t_bare:5.2f}  per dynamics call {t_step / (n * t_bare):5.2f}"
     )
+    return {
+        "dynamics_calls_a_step": n,
+        "bare_call_us": round(t_bare * 1e6, 3),
+        "step_us": round(t_step * 1e6, 3),
+        "step_over_bare_call": round(t_step / t_bare, 4),
+        "step_over_its_bare_calls": round(t_step / (n * t_bare), 4),
+    }
 
 
-def measure_simplified(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> None:
+def measure_simplified(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> dict[str, float]:
     plant = SimplifiedPlant(integrator=integrator)  # type: ignore[arg-type]
     plant.reset(q_act)
     n = EVALUATIONS[integrator]
@@ -87,28 +100,48 @@ def measure_simplified(integrator: str, q_act: np.ndarray, tau: np.ndarray) -> N
         f"  {integrator:14s} {n} bare calls {t_bare * 1e6:6.1f} us  step {t_step * 1e6:6.1f} us  "
         f"ratio {t_step / t_bare:5.3f}"
     )
+    return {
+        "dynamics_calls_a_step": n,
+        "bare_calls_us": round(t_bare * 1e6, 3),
+        "step_us": round(t_step * 1e6, 3),
+        "step_over_its_bare_calls": round(t_step / t_bare, 4),
+    }
 
 
 def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--json", type=Path, metavar="PATH", help="write the figures here too")
+    args = parser.parse_args()
     q_act = kin.inverse_kinematics([0.05, 0.02, -0.65])
     tau = PaperModel().gravity(q_act)
     print("FullPlant step cost against a bare pin.constraintDynamics call (same model, state):")
-    for integrator in EVALUATIONS:
-        measure(integrator, q_act, tau)
+    full = {integrator: measure(integrator, q_act, tau) for integrator in EVALUATIONS}
     print("SimplifiedPlant step cost against its bare PaperModel.forward_floats calls:")
-    for integrator in EVALUATIONS:
-        measure_simplified(integrator, q_act, tau)
+    simplified = {i: measure_simplified(i, q_act, tau) for i in EVALUATIONS}
     pm = PaperModel()
     dq = np.array([0.3, -0.2, 0.1])
     t_fd = best(lambda: pm.forward_dynamics(q_act, dq, tau), 3000)
     print(f"PaperModel.forward_dynamics: {t_fd * 1e6:.1f} us/call")
-    for name, plant in (("simplified", SimplifiedPlant()), ("full (distributed)", FullPlant())):
+    runs = {}
+    for name, plant in (("simplified", SimplifiedPlant()), ("full", FullPlant())):
         plant.reset(q_act)
         start = time.perf_counter()
         for _ in range(10_000):
             qm, dqm = plant.measure()
             plant.step(1045.0 * (q_act - qm) - 63.0 * dqm + tau)
-        print(f"10 s at 1 kHz, RK4, PD-held, {name}: {time.perf_counter() - start:.2f} s wall")
+        runs[name] = round(time.perf_counter() - start, 3)
+        print(f"10 s at 1 kHz, RK4, PD-held, {name}: {runs[name]:.2f} s wall")
+    if args.json:
+        sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
+        from results_file import write_results
+
+        figures = {
+            "full_plant": full,
+            "simplified_plant": simplified,
+            "paper_model_forward_dynamics_us": round(t_fd * 1e6, 3),
+            "run_10_s_1_kHz_rk4_pd_held_wall_s": runs,
+        }
+        write_results(args.json, figures)
 
 
 if __name__ == "__main__":

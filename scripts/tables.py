@@ -506,6 +506,41 @@ def kinematics_cost() -> str:
     return _table(header, rows) + _made_by("bench_kinematics")
 
 
+def plant_cost() -> str:
+    """``bench_plant.py --json``: each plant's step against its bare dynamics calls."""
+    data = _json(RESULTS / "bench_plant.json")
+    full, simple = data["full_plant"], data["simplified_plant"]
+    semi = full["semi-implicit"]
+    wall = data["run_10_s_1_kHz_rk4_pd_held_wall_s"]
+    rows = [
+        [
+            "FullPlant step / one bare `pin.constraintDynamics` call, semi-implicit "
+            "(1 call a step; target 1.3)",
+            f"**{semi['step_over_bare_call']:.2f}** ({semi['step_us']:.1f} us against "
+            f"{semi['bare_call_us']:.1f} us)",
+        ],
+        [
+            "FullPlant step / its bare calls, midpoint (2 calls) and RK4 (4 calls)",
+            f"{full['midpoint']['step_over_its_bare_calls']:.2f} and "
+            f"{full['rk4']['step_over_its_bare_calls']:.2f} per call",
+        ],
+        [
+            "SimplifiedPlant step / its bare `PaperModel.forward_floats` calls, semi-implicit, "
+            "midpoint and RK4",
+            ", ".join(f"{simple[i]['step_over_its_bare_calls']:.2f}" for i in simple),
+        ],
+        [
+            "`PaperModel.forward_dynamics`",
+            f"{data['paper_model_forward_dynamics_us']:.0f} us a call",
+        ],
+        [
+            "10 s at 1 kHz, PD-held, RK4: simplified plant / full plant",
+            f"{wall['simplified']:.2f} s / {wall['full']:.2f} s wall",
+        ],
+    ]
+    return _table(["quantity", "one run"], rows) + _made_by("bench_plant")
+
+
 def _mujoco_part(title: str) -> str:
     text = MUJOCO_RESULTS.read_text(encoding="utf-8")
     return text.split(title, 1)[1].split("\n\n", 1)[0]
@@ -603,6 +638,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "mujoco-work-precision": mujoco_work_precision,
     "mujoco-matched-accuracy": mujoco_matched_accuracy,
     "kinematics-cost": kinematics_cost,
+    "plant-cost": plant_cost,
     "paper-tables": paper_tables,
     "rest-errors": rest_errors,
     "study-baselines": study_baselines,
