@@ -11,7 +11,14 @@ average) and the load average of the machine before and after each run, since ot
 shared machine take cores away. The four runs must
 give the same rows (checked).
 
-Run: python benchmarks/bench_sweep.py [--cases 12] [--robot-time 1.5]
+Run: python benchmarks/bench_sweep.py [--cases 12] [--robot-time 1.5] [--single-case] [--json PATH]
+
+``--single-case`` runs every case on the single-case path (``run_sweep(batch=False)``): the
+compiled batch engine, the default, makes these cases so cheap that the workers' start-up
+dominates the session (its throughput is bench_batch.py's).
+
+``--json PATH`` also writes the figures (docs/results/bench_sweep.json is the file the sweeps
+page's throughput table is written from, by scripts/tables.py).
 """
 
 from __future__ import annotations
@@ -94,12 +101,20 @@ def children_cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
-def run(label: str, the_spec: Any, workers: int, folder: Path, address: str | None) -> dict:
+def run(
+    label: str, the_spec: Any, workers: int, folder: Path, address: str | None, batch: bool
+) -> dict:
     before = load()
     t0 = time.perf_counter()
     engine = "dask" if address else "local"
     report = run_sweep(
-        the_spec, folder, workers if not address else None, engine, address, progress=False
+        the_spec,
+        folder,
+        workers if not address else None,
+        engine,
+        address,
+        progress=False,
+        batch=batch,
     )
     wall = time.perf_counter() - t0
     rows = read_rows(folder / "rows.jsonl")
@@ -111,6 +126,7 @@ def run(label: str, the_spec: Any, workers: int, folder: Path, address: str | No
         "steady": steady_rate(rows, workers),
         "load": f"{before} -> {load()}",
         "cpu_s": float("nan"),
+        "statuses": {k: [r["status"] for r in rows].count(k) for k in {r["status"] for r in rows}},
         "rows": {
             r["case_id"]: {k: v for k, v in r.items() if k not in VOLATILE_COLUMNS} for r in rows
         },
@@ -122,7 +138,7 @@ def show(r: dict) -> None:
     print(
         f"{r['label']:<5} {r['workers']} workers: {r['wall']:5.1f} s wall, {r['rate']:5.1f} "
         f"cases/min (steady {r['steady']:5.1f}), workers' CPU {r['cpu_s']:5.1f} s = "
-        f"{r['cpu_s'] / r['wall']:.2f} cores on average, load {r['load']}",
+        f"{r['cpu_s'] / r['wall']:.2f} cores on average, load {r['load']}, rows {r['statuses']}",
         flush=True,
     )
 
@@ -131,6 +147,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--cases", type=int, default=12, help="cases (a multiple of 4)")
     parser.add_argument("--robot-time", type=float, default=1.5, help="robot time a case [s]")
+    parser.add_argument("--json", type=Path, metavar="PATH", help="write the figures here too")
+    parser.add_argument(
+        "--single-case", action="store_true", help="every case on the single-case path"
+    )
     args = parser.parse_args()
     the_spec = spec(args.cases, args.robot_time)
     print(
@@ -138,11 +158,12 @@ def main() -> None:
         f"load average (1/5/15 min) {load()}",
         flush=True,
     )
+    batch = not args.single_case
     results = []
     with tempfile.TemporaryDirectory() as tmp:
         for n in (1, 2):
             cpu = children_cpu()
-            results.append(run("pool", the_spec, n, Path(tmp) / f"pool{n}", None))
+            results.append(run("pool", the_spec, n, Path(tmp) / f"pool{n}", None, batch))
             results[-1]["cpu_s"] = children_cpu() - cpu  # the pool's workers are reaped
             show(results[-1])
         for n in (1, 2):
@@ -162,7 +183,7 @@ def main() -> None:
 
                 with Client(address, timeout="30s") as client:
                     client.wait_for_workers(n, timeout=60)  # all of them, before the clock
-                results.append(run("dask", the_spec, n, Path(tmp) / f"dask{n}", address))
+                results.append(run("dask", the_spec, n, Path(tmp) / f"dask{n}", address, batch))
             finally:
                 stop(worker)
                 stop(sched)
@@ -171,12 +192,39 @@ def main() -> None:
             show(results[-1])
     same = all(r["rows"] == results[0]["rows"] for r in results)
     print(f"identical rows in the four runs: {same}")
+    engines = {}
     for engine in ("pool", "dask"):
         one, two = (r for r in results if r["label"] == engine)
         print(
             f"{engine}: 2 vs 1 workers {two['rate'] / one['rate']:.2f} x (whole session), "
             f"{two['steady'] / one['steady']:.2f} x (steady state)"
         )
+        engines[engine] = {
+            f"{r['workers']}_workers": {
+                "wall_s": round(r["wall"], 2),
+                "cases_per_min": round(r["rate"], 1),
+                "steady_cases_per_min": round(r["steady"], 1),
+                "workers_cpu_s": round(r["cpu_s"], 2),
+                "cores_used": round(r["cpu_s"] / r["wall"], 2),
+                "load_average_before_after": r["load"],
+                "rows_by_status": r["statuses"],
+            }
+            for r in (one, two)
+        }
+        engines[engine]["2_vs_1_whole_session"] = round(two["rate"] / one["rate"], 3)
+        engines[engine]["2_vs_1_steady_state"] = round(two["steady"] / one["steady"], 3)
+    if args.json:
+        sys.path.insert(0, str(ROOT / "scripts"))
+        from results_file import write_results
+
+        figures = {
+            "cases": the_spec.n_cases,
+            "robot_time_s": args.robot_time,
+            "engine": "batch" if batch else "single-case",
+            "identical_rows": same,
+            "engines": engines,
+        }
+        write_results(args.json, figures, extra=("dask", "distributed"))
 
 
 if __name__ == "__main__":

@@ -541,6 +541,42 @@ def plant_cost() -> str:
     return _table(["quantity", "one run"], rows) + _made_by("bench_plant")
 
 
+def sweep_throughput() -> str:
+    """``bench_sweep.py --json``: cases per minute on 1 and 2 workers, pool and Dask."""
+    data = _json(RESULTS / "bench_sweep.json")
+    rows = []
+    for engine, e in data["engines"].items():
+        one, two = e["1_workers"], e["2_workers"]
+        ok = min(r["rows_by_status"].get("ok", 0) for r in (one, two))
+        rows.append(
+            [
+                {"pool": "pool", "dask": "Dask"}[engine],
+                f"{one['cases_per_min']:.0f} ({one['steady_cases_per_min']:.0f})",
+                f"{two['cases_per_min']:.0f} ({two['steady_cases_per_min']:.0f})",
+                f"**{e['2_vs_1_whole_session']:.2f}** ({e['2_vs_1_steady_state']:.2f})",
+                f"{one['cores_used']:.2f} / {two['cores_used']:.2f}",
+                f"{one['load_average_before_after'].split('/')[0]} to "
+                f"{two['load_average_before_after'].split('-> ')[1].split('/')[0]}",
+                f"{ok} of {data['cases']}",
+            ]
+        )
+    header = [
+        "engine",
+        "1 worker [cases/min] (steady state)",
+        "2 workers [cases/min] (steady state)",
+        "2 vs 1, whole session (steady state)",
+        "cores the workers got, 1 / 2",
+        "load average (1 min)",
+        "rows ok",
+    ]
+    same = "the same" if data["identical_rows"] else "NOT the same"
+    return (
+        _table(header, rows)
+        + f"\n{data['cases']} cases of {data['robot_time_s']:g} s of robot time on the "
+        f"{data['engine']} engine; the four runs gave {same} rows.\n" + _made_by("bench_sweep")
+    )
+
+
 def _mujoco_part(title: str) -> str:
     text = MUJOCO_RESULTS.read_text(encoding="utf-8")
     return text.split(title, 1)[1].split("\n\n", 1)[0]
@@ -622,6 +658,152 @@ def mujoco_work_precision() -> str:
     return _table(header, rows)
 
 
+# --- the agreements (docs/results/agreements.json, scripts/agreements.py) ---------------
+
+
+def _agreements(section: str) -> Any:
+    return _json(RESULTS / "agreements.json")[section]
+
+
+def inverse_dynamics_checks() -> str:
+    """tests/dynamics/test_inverse_dynamics.py's checks, by their own functions."""
+    d = _agreements("inverse_dynamics")
+    w = d["external_wrench"]
+    rows = [
+        [
+            "the torques, fed to `FullPlant`'s constrained forward dynamics, give back ddq "
+            "(no payload, and a 1 kg box)",
+            f"{_g(d['forward_dynamics_ddq_rad_s2'])} rad/s^2",
+        ],
+        [
+            "closure forces against `FullPlant`'s `lambda_c` (rotated)",
+            f"{_g(d['closure_forces_N'])} N",
+        ],
+        [
+            "`lumped` model against `PaperModel.inverse_dynamics`, 0.7 kg payload (asserted 1e-6)",
+            f"{_g(d['lumped_vs_paper_model_0_7_kg_N_m'])} N m",
+        ],
+        [
+            "at rest (0 and 1 kg), the six forces against (m_p + payload) g; their moment about "
+            "the centre; the plant held by the torques",
+            f"{_g(d['rest_force_balance_N'])} N; {_g(d['rest_moment_N_m'])} N m; "
+            f"ddq {_g(d['rest_held_ddq_rad_s2'])} rad/s^2",
+        ],
+        [
+            "an external wrench: forces balance weight - F, moments -M; extra torque -J^T F",
+            f"{_g(w['force_N'])} N; {_g(w['moment_N_m'])} N m; {_g(w['torque_N_m'])} N m",
+        ],
+        [
+            "MuJoCo (`delta.xml`) held at pick by the `statics` torques (examples/mujoco_mjcf.py; "
+            "tests/test_examples.py runs 0.2 s, asserted 1e-8)",
+            f"motors move {_g(d['mujoco_held_at_pick_0_5_s_motor_drift_rad'])} rad in 0.5 s",
+        ],
+    ]
+    return _table(["check", "agreement"], rows) + _made_by("agreements")
+
+
+def mjcf_cross_checks() -> str:
+    """tests/robot/test_mjcf.py's cross-checks, by their own functions."""
+    d = _agreements("mjcf")
+    readings = d["pinocchio_mjcf_vs_urdf"].values()
+    mass = max(r["total_mass_kg"] for r in readings)
+    dyn = max(max(r["mass_matrix_kg_m2"], r["bias_N_m"], r["gravity_N_m"]) for r in readings)
+    motors = max(r["motor_accelerations_rad_s2"] for r in readings)
+    mj, pp = d["mujoco_vs_urdf"], d["pick_and_place_2_s_rad"]
+    rows = [
+        [
+            "Pinocchio from our MJCF vs our URDF + YAML (both anchorings, two robots): mass; "
+            "M(q), bias, gravity",
+            f"{_g(mass, 1)} kg; {_g(dyn, 1)} (SI)",
+        ],
+        ["same, constrained forward dynamics (motor accelerations)", f"{_g(motors)} rad/s^2"],
+        [
+            "MuJoCo vs our model: M(q) with armature; bias forces",
+            f"{_g(mj['mass_matrix_kg_m2'], 1)} kg m^2; {_g(mj['bias_N_m'], 1)} N m",
+        ],
+        [
+            "MuJoCo vs `FullPlant`, PD-held pick-and-place over 2 s, RK4 at 0.1 ms both",
+            f"{_g(pp['matched_baumgarte'])} rad ({_g(pp['default_baumgarte'])} with our default "
+            "Baumgarte gains)",
+        ],
+        [
+            "same over the whole 9.8 s default cycle (slow test)",
+            f"{_g(d['default_cycle_9_8_s_rad'])} rad",
+        ],
+    ]
+    return _table(["what", "agreement"], rows) + _made_by("agreements")
+
+
+def kernel_agreement() -> str:
+    """tests/batch/test_kernels.py's closed form against FullModel, per robot and mass model."""
+    d = _agreements("kernels")
+    rows = []
+    for key, w in d["max_relative_difference"].items():
+        robot, mass_model = key.split("/")
+        cells = [f"{_g(w['none'][q])} / {_g(w['payload'][q])}" for q in ("M", "bias", "G", "ddq")]
+        rows.append([f"{robot}, {mass_model}", "none / with", *cells])
+    header = ["robot, mass model", "payload", "M", "C dq", "G", "ddq"]
+    return _table(header, rows) + _made_by("agreements")
+
+
+def closure_drift() -> str:
+    """tests/dynamics/test_dynamics.py's drift run for each integrator at 1 ms."""
+    d = _agreements("closure_drift")
+    label = {
+        "rk4": ("RK4 + Baumgarte (default)", "4 dynamics calls"),
+        "semi-implicit": ("semi-implicit Euler + Baumgarte", "1 call"),
+        "semi-implicit+projection": (
+            "semi-implicit Euler + exact projection every step",
+            "1 call + the projection",
+        ),
+    }
+    rows = [
+        [
+            name,
+            f"{_g(d[key]['moving_60_s_m'])} m",
+            f"{_g(d[key]['holding_still_10_s_m'])} m",
+            f"{calls}: {d[key]['pd_held_step_us']:.0f} us",
+        ]
+        for key, (name, calls) in label.items()
+    ]
+    header = [
+        "integrator at 1 ms",
+        "closure drift, moving 60 s with payload changes",
+        "holding still 10 s",
+        "cost of a PD-held step",
+    ]
+    return _table(header, rows) + _made_by("agreements")
+
+
+def cycle_scaling() -> str:
+    """The scaled default cycle per robot size (tests/trajectory/test_default_cycle_scaling.py)."""
+    rows = []
+    for name, f in _agreements("cycle_scaling").items():
+        x, _, z = f["pick_m"]
+        lo, hi = f["joints_min_max_deg"]
+        rows.append(
+            [
+                name,
+                ", ".join(f"{v:g}" for v in f["lengths_L_l_Rb_Rp_m"]),
+                f"{f['scale']:.4f}".rstrip("0").rstrip("."),
+                f"({x:.4f}, 0, {z:.4f})",
+                f"{f['peak_speed_m_s']:.2f}",
+                f"{f['peak_joint_rate_rad_s']:.2f}",
+                f"{lo:.0f} to {hi:.0f}",
+            ]
+        )
+    header = [
+        "robot",
+        "L, l, Rb, Rp [m]",
+        "s",
+        "pick [m]",
+        "peak speed [m/s]",
+        "peak joint rate [rad/s]",
+        "joints [deg]",
+    ]
+    return _table(header, rows) + _made_by("agreements")
+
+
 #: Every table, by the name its markers carry.
 TABLES: dict[str, Callable[[], str]] = {
     "plants": plants,
@@ -639,6 +821,12 @@ TABLES: dict[str, Callable[[], str]] = {
     "mujoco-matched-accuracy": mujoco_matched_accuracy,
     "kinematics-cost": kinematics_cost,
     "plant-cost": plant_cost,
+    "sweep-throughput": sweep_throughput,
+    "inverse-dynamics-checks": inverse_dynamics_checks,
+    "mjcf-cross-checks": mjcf_cross_checks,
+    "kernel-agreement": kernel_agreement,
+    "closure-drift": closure_drift,
+    "cycle-scaling": cycle_scaling,
     "paper-tables": paper_tables,
     "rest-errors": rest_errors,
     "study-baselines": study_baselines,

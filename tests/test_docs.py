@@ -125,6 +125,61 @@ def test_the_check_fails_on_a_stale_table(
         tables.main(["--check"])
 
 
+#: The results files the benchmarks and scripts/agreements.py write (``--json PATH``), each
+#: with the table functions that read it.
+RESULTS_FILES = {
+    "bench_kinematics": ["kinematics_cost"],
+    "bench_plant": ["plant_cost"],
+    "bench_sweep": ["sweep_throughput"],
+    "agreements": [
+        "inverse_dynamics_checks",
+        "mjcf_cross_checks",
+        "kernel_agreement",
+        "closure_drift",
+        "cycle_scaling",
+    ],
+}
+#: A figure's path names its unit, or says it is a count, a ratio or a relative difference.
+UNIT = re.compile(
+    r"_(us|s|m|N|N_m|rad|rad_s|rad_s2|m_s|m_s2|kg|kg_m2|deg|min|SI)(_|$)|_per_|_over_|_vs_|"
+    r"relative|^(cases|points|states|scale|seconds|cpu_count|cores_used|identical_rows)$|calls"
+    r"|rows_by_status|states_per_case"
+)
+
+
+def _numbers(data: object, path: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
+    if isinstance(data, dict):
+        return [p for k, v in data.items() for p in _numbers(v, (*path, str(k)))]
+    if isinstance(data, list):
+        return [p for v in data for p in _numbers(v, path)]
+    return [path] if isinstance(data, (int, float)) else []
+
+
+@pytest.mark.parametrize("name", sorted(RESULTS_FILES))
+def test_a_results_file_says_what_made_it_and_names_its_units(name: str) -> None:
+    """docs/results/NAME.json: the command that wrote it (a script that exists, with --json),
+    the machine and the versions, and every figure's path names its unit; the tables
+    written from it render (their markers stand in a page)."""
+    import json
+
+    from results_file import MADE_BY_KEYS
+
+    data = json.loads((tables.RESULTS / f"{name}.json").read_text(encoding="utf-8"))
+    made_by = data.pop("made_by")
+    assert set(MADE_BY_KEYS) <= set(made_by), made_by
+    words = shlex.split(made_by["command"])
+    assert words[0] == "python" and (ROOT / words[1]).is_file() and "--json" in words, words
+    assert made_by["cpu_count"] >= 1 and len(made_by["load_average_1_5_15_min"]) == 3
+    assert {"delta-pin", "python", "numpy", "pin"} <= set(made_by["versions"])
+    unnamed = [p for p in _numbers(data) if not any(UNIT.search(k) for k in p)]
+    assert not unnamed, f"figures without a unit in their keys: {unnamed}"
+    pages = "".join(f.read_text(encoding="utf-8") for f in FILES)
+    for function in RESULTS_FILES[name]:
+        table = next(k for k, v in tables.TABLES.items() if v.__name__ == function)
+        assert f"<!-- table: {table} -->" in pages
+        assert f"docs/results/{name}.json" in tables.TABLES[table]()
+
+
 # --- the code blocks ---------------------------------------------------------------------
 
 

@@ -178,9 +178,11 @@ def twin(case: Case) -> dict[str, np.ndarray]:
 
 
 # ------------------------------------------------------------------ against Pinocchio
-def test_the_closed_form_equals_pinocchio(case: Case, twin: dict[str, np.ndarray]) -> None:
-    """M, C dq, G and M^-1 (tau - C dq - G) against FullModel, state by state (every fourth
-    state without payload, the others with one of three)."""
+def worst_against_pinocchio(case: Case, twin: dict[str, np.ndarray]) -> dict[str, dict[str, float]]:
+    """{"none" | "payload": {"M" | "bias" | "G" | "ddq": max relative difference}} of the
+    closed form against FullModel over ``case``'s states (every fourth state without payload,
+    the others with one of three); scripts/agreements.py writes these to
+    docs/results/agreements.json, which docs/batch.md's table is written from."""
     worst = {kind: {"M": 0.0, "bias": 0.0, "G": 0.0, "ddq": 0.0} for kind in ("none", "payload")}
     for i in range(len(case.q)):
         w = worst["none" if i % 4 == 0 else "payload"]
@@ -188,6 +190,13 @@ def test_the_closed_form_equals_pinocchio(case: Case, twin: dict[str, np.ndarray
         w["bias"] = max(w["bias"], _rel(twin["b"][i], case.ref_b[i]))
         w["G"] = max(w["G"], _rel(twin["g"][i], case.ref_g[i]))
         w["ddq"] = max(w["ddq"], _rel(twin["ddq"][i], case.ref_ddq[i]))
+    return worst
+
+
+def test_the_closed_form_equals_pinocchio(case: Case, twin: dict[str, np.ndarray]) -> None:
+    """M, C dq, G and M^-1 (tau - C dq - G) against FullModel, state by state (every fourth
+    state without payload, the others with one of three)."""
+    worst = worst_against_pinocchio(case, twin)
     for kind, w in worst.items():
         text = ", ".join(f"{k} {v:.2g}" for k, v in w.items())
         print(f"\n{case.name}-{case.mass_model}, {kind}: max relative error vs Pinocchio {text}")

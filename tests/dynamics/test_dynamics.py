@@ -159,27 +159,36 @@ def test_friction_dissipates(distributed: FullPlant) -> None:
     assert all(b < a for a, b in zip(values, values[1:], strict=False))
 
 
-@pytest.mark.slow
-def test_closure_drift_over_60_s_with_payload_changes() -> None:
-    plant = FullPlant(dt=1e-3)
+def closure_drift(plant: FullPlant, seconds: float = 60.0, moving: bool = True) -> float:
+    """The largest closure residual [m] (every 100 steps) of ``plant`` PD-held along a
+    Lissajous motion about (0, 0, -0.65) (or holding still there, ``moving=False``) for
+    ``seconds``, a 1 kg box put on and taken off every 2.5 s; scripts/agreements.py writes
+    these to docs/results/agreements.json, which docs/dynamics.md's table is written from."""
     x0 = np.array([0.0, 0.0, -0.65])
-    t = np.arange(60_000) * 1e-3
-    x = x0 + np.stack(
+    t = np.arange(round(seconds / plant.dt)) * plant.dt
+    wave = np.stack(
         [0.15 * np.sin(np.pi * t), 0.1 * np.sin(0.6 * np.pi * t), 0.05 * np.sin(1.4 * np.pi * t)], 1
     )
-    q_d = kin.inverse_kinematics(x)
+    q_d = kin.inverse_kinematics(x0 + (wave if moving else 0.0 * wave))
     plant.reset(q_d[0])
     box = Payload.box(1.0, (0.06, 0.06, 0.06), (0.0, 0.0, -0.035))
+    every = round(2.5 / plant.dt)
     drift = 0.0
     for k in range(len(t)):
-        if k % 2500 == 0:
-            plant.set_payload(box if (k // 2500) % 2 else None)
+        if k % every == 0:
+            plant.set_payload(box if (k // every) % 2 else None)
         plant.step(
             1045.0 * (q_d[k] - plant.q[plant.delta.motor_q]) - 63.0 * plant.v[plant.delta.motor_v]
         )
         if k % 100 == 0:
             drift = max(drift, plant.closure_residual())
-    assert drift <= 1e-9
+    return drift
+
+
+@pytest.mark.slow
+def test_closure_drift_over_60_s_with_payload_changes() -> None:
+    plant = FullPlant(dt=1e-3)
+    assert closure_drift(plant) <= 1e-9
     # the tree still agrees with the closed-form kinematics at the end
     np.testing.assert_allclose(
         plant.platform_position(), kin.forward_kinematics(plant.actuated_position()), atol=1e-9

@@ -3,6 +3,8 @@ the forward constrained dynamics of FullPlant, the paper's model and static bala
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -26,14 +28,19 @@ def dm() -> DeltaModel:
     return DeltaModel.load()
 
 
-@pytest.fixture(scope="module")
-def states() -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+def workspace_states(n: int = 12) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """``n`` seeded workspace states (q, dq, ddq), the checks' (and scripts/agreements.py's)."""
     rng = np.random.default_rng(RNG_SEED)
-    points = kinematics.sample_workspace(12, seed=RNG_SEED)
+    points = kinematics.sample_workspace(n, seed=RNG_SEED)
     return [
         (kinematics.inverse_kinematics(x), rng.uniform(-2, 2, 3), rng.uniform(-20, 20, 3))
         for x in points
     ]
+
+
+@pytest.fixture(scope="module")
+def states() -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    return workspace_states()
 
 
 def _world_forces(dm: DeltaModel, q: np.ndarray, lam: np.ndarray) -> np.ndarray:
@@ -44,70 +51,119 @@ def _world_forces(dm: DeltaModel, q: np.ndarray, lam: np.ndarray) -> np.ndarray:
     return np.array([-data.oMf[f].rotation @ lam[k] for k, f in enumerate(frames)])
 
 
-@pytest.mark.parametrize("payload", [None, Payload.box(1.0, (0.06, 0.06, 0.06), (0, 0, -0.035))])
-def test_torques_make_the_full_plant_follow_the_motion(dm, states, payload) -> None:
-    """Fed to FullPlant's constrained forward dynamics, the torques give back ddq (1e-9), and the
-    plant's own closure forces are ours."""
+BOX = Payload.box(1.0, (0.06, 0.06, 0.06), (0, 0, -0.035))
+
+
+def _worst(errors: dict[str, float], key: str, value: Any) -> None:
+    errors[key] = max(errors.get(key, 0.0), float(np.abs(value).max()))
+
+
+def following_errors(dm: DeltaModel, states: Any, payload: Payload | None) -> dict[str, float]:
+    """The torques fed to FullPlant's constrained forward dynamics: the largest |ddq error|
+    [rad/s^2], |closure force - the plant's own (rotated)| [N], and the closure residuals of
+    the velocity and acceleration the inverse dynamics solved for."""
     plant = FullPlant(model=dm)
     plant.set_payload(payload)
+    errors: dict[str, float] = {}
     for q, dq, ddq in states:
         res = dm.inverse_dynamics(q, dq, ddq, payload=payload)
         assert res.tau.shape == (3,) and res.closure_forces.shape == (6, 3)
-        np.testing.assert_allclose(plant.forward_dynamics(q, dq, res.tau), ddq, rtol=0, atol=1e-9)
+        _worst(errors, "ddq_rad_s2", plant.forward_dynamics(q, dq, res.tau) - ddq)
         forces = _world_forces(dm, res.q, plant.constraint_forces())
-        np.testing.assert_allclose(forces, res.closure_forces, rtol=0, atol=1e-9)
+        _worst(errors, "closure_forces_N", forces - res.closure_forces)
         dm.check_closed(res.q, 1e-12)
-        assert np.abs(dm.closure_jacobian(res.q) @ res.v).max() < 1e-12
-        assert (
-            np.abs(dm.closure_jacobian(res.q) @ res.a + dm.closure_drift(res.q, res.v)).max()
-            < 1e-10
+        _worst(errors, "closure_velocity_m_s", dm.closure_jacobian(res.q) @ res.v)
+        jac, drift = dm.closure_jacobian(res.q), dm.closure_drift(res.q, res.v)
+        _worst(errors, "closure_acceleration_m_s2", jac @ res.a + drift)
+    return errors
+
+
+@pytest.mark.parametrize("payload", [None, BOX])
+def test_torques_make_the_full_plant_follow_the_motion(dm, states, payload) -> None:
+    """Fed to FullPlant's constrained forward dynamics, the torques give back ddq (1e-9), and the
+    plant's own closure forces are ours."""
+    errors = following_errors(dm, states, payload)
+    assert errors["ddq_rad_s2"] <= 1e-9 and errors["closure_forces_N"] <= 1e-9, errors
+    assert errors["closure_velocity_m_s"] < 1e-12 and errors["closure_acceleration_m_s2"] < 1e-10
+
+
+def lumped_error(states: Any, payload: float = 0.7) -> float:
+    """Largest |torque| difference [N m], lumped DeltaModel against PaperModel."""
+    lumped, paper = DeltaModel.load(mass_model="lumped"), PaperModel()
+    return max(
+        float(
+            np.abs(
+                lumped.inverse_dynamics(q, dq, ddq, payload=payload).tau
+                - paper.inverse_dynamics(q, dq, ddq, payload=payload)
+            ).max()
         )
+        for q, dq, ddq in states
+    )
 
 
 def test_lumped_model_equals_the_papers_inverse_dynamics(states) -> None:
-    lumped, paper = DeltaModel.load(mass_model="lumped"), PaperModel()
-    for q, dq, ddq in states:
-        tau = lumped.inverse_dynamics(q, dq, ddq, payload=0.7).tau
-        np.testing.assert_allclose(tau, paper.inverse_dynamics(q, dq, ddq, payload=0.7), atol=1e-6)
+    assert lumped_error(states) <= 1e-6
+
+
+def _arms(dm: DeltaModel, q: np.ndarray) -> np.ndarray:
+    """The ball joints' positions from the platform centre (base axes)."""
+    centre = dm.platform_pose(q).translation
+    pin.framesForwardKinematics(dm.model, dm.data, q)
+    return np.array(
+        [dm.data.oMf[dm.model.getFrameId(b)].translation - centre for _, b in dm.closure_pairs]
+    )
+
+
+def rest_errors(dm: DeltaModel, states: Any, mass: float) -> dict[str, float]:
+    """Statics with a payload of ``mass`` [kg]: the largest |sum of the six forces - weight|
+    [N], |their moment about the platform centre| [N m], and |ddq| [rad/s^2] of the plant
+    held by the torques."""
+    p = dm.params
+    plant = FullPlant(model=dm)
+    plant.set_payload(Payload(mass) if mass else None)
+    errors: dict[str, float] = {}
+    for q, _, _ in states:
+        res = dm.statics(q, payload=mass)
+        weight = np.array([0.0, 0.0, (p.m_p + mass) * p.g])
+        _worst(errors, "force_balance_N", res.closure_forces.sum(axis=0) - weight)
+        moment = np.cross(_arms(dm, res.q), res.closure_forces).sum(axis=0)
+        _worst(errors, "moment_N_m", moment)
+        _worst(errors, "held_ddq_rad_s2", plant.forward_dynamics(q, np.zeros(3), res.tau))
+    return errors
 
 
 @pytest.mark.parametrize("mass", [0.0, 1.0])
 def test_at_rest_the_closures_carry_the_platform_and_payload(dm, states, mass) -> None:
     """Statics: the six forces on the platform balance its weight and the payload's (1e-9 N),
     their moments about the platform centre vanish, and the torques hold the robot still."""
+    errors = rest_errors(dm, states, mass)
+    assert max(errors.values()) <= 1e-9, errors
+
+
+FORCE, MOMENT = np.array([3.0, -2.0, 5.0]), np.array([0.2, -0.1, 0.3])
+
+
+def wrench_errors(dm: DeltaModel, states: Any) -> dict[str, float]:
+    """A force F and a moment M at the platform centre: the largest |sum of forces - (weight -
+    F)| [N], |sum of moments + M| [N m] and |extra torque + J^T F| [N m]."""
     p = dm.params
-    plant = FullPlant(model=dm)
-    plant.set_payload(Payload(mass) if mass else None)
+    errors: dict[str, float] = {}
     for q, _, _ in states:
-        res = dm.statics(q, payload=mass)
-        weight = np.array([0.0, 0.0, (p.m_p + mass) * p.g])
-        np.testing.assert_allclose(res.closure_forces.sum(axis=0), weight, rtol=0, atol=1e-9)
-        centre = dm.platform_pose(res.q).translation
-        balls = [dm.model.getFrameId(b) for _, b in dm.closure_pairs]
-        pin.framesForwardKinematics(dm.model, dm.data, res.q)
-        arms = np.array([dm.data.oMf[f].translation - centre for f in balls])
-        np.testing.assert_allclose(np.cross(arms, res.closure_forces).sum(axis=0), 0, atol=1e-9)
-        np.testing.assert_allclose(plant.forward_dynamics(q, np.zeros(3), res.tau), 0, atol=1e-9)
+        res = dm.statics(q, force=np.concatenate([FORCE, MOMENT]))
+        weight = np.array([0.0, 0.0, p.m_p * p.g])
+        _worst(errors, "force_N", res.closure_forces.sum(axis=0) - (weight - FORCE))
+        moment = np.cross(_arms(dm, res.q), res.closure_forces).sum(axis=0)
+        _worst(errors, "moment_N_m", moment + MOMENT)
+        extra = res.tau - dm.statics(q).tau
+        _worst(errors, "torque_N_m", extra + kinematics.jacobian(q).T @ FORCE)
+    return errors
 
 
 def test_an_external_force_on_the_platform(dm, states) -> None:
     """A force F and a moment M at the platform centre: forces sum to weight - F, moments to -M;
     the extra torque is the Jacobian transpose of F (virtual work)."""
-    p, force, moment = dm.params, np.array([3.0, -2.0, 5.0]), np.array([0.2, -0.1, 0.3])
-    for q, _, _ in states:
-        res = dm.statics(q, force=np.concatenate([force, moment]))
-        weight = np.array([0.0, 0.0, p.m_p * p.g])
-        np.testing.assert_allclose(res.closure_forces.sum(axis=0), weight - force, atol=1e-9)
-        centre = dm.platform_pose(res.q).translation
-        pin.framesForwardKinematics(dm.model, dm.data, res.q)
-        arms = np.array(
-            [dm.data.oMf[dm.model.getFrameId(b)].translation - centre for _, b in dm.closure_pairs]
-        )
-        np.testing.assert_allclose(
-            np.cross(arms, res.closure_forces).sum(axis=0), -moment, atol=1e-9
-        )
-        extra = res.tau - dm.statics(q).tau
-        np.testing.assert_allclose(extra, -kinematics.jacobian(q).T @ force, atol=1e-9)
+    errors = wrench_errors(dm, states)
+    assert max(errors.values()) <= 1e-9, errors
 
 
 def test_generic_forces_are_pinocchios_lambda(dm, states) -> None:

@@ -216,28 +216,37 @@ def test_mujoco_reads_the_urdf_robot(params: DeltaParameters, tmp_path: Path) ->
             assert np.abs(d.site_xpos[site] - ref).max() < 1e-13
 
 
-def test_mujoco_mass_matrix_and_bias_match_the_urdf(delta: DeltaModel, mj_model) -> None:
-    """MuJoCo's M(q) (armature included) and bias c(q, v) + g(q) against Pinocchio's on
-    the URDF, at closed states, joint by joint (by name)."""
-    m, dm = mj_model, delta
+def mujoco_against_the_urdf(dm: DeltaModel, m) -> dict[str, float]:
+    """MuJoCo's M(q) (armature included) and bias c(q, v) + g(q) against Pinocchio's on the
+    URDF at 8 closed states, joint by joint (by name): the largest |difference| [SI], and
+    MuJoCo's closure residual [m] there."""
     d = mujoco.MjData(m)
     names = _mj_joint_names(m)
     idx = np.array([dm.q_index(n) for n in names])
     assert (m.jnt_dofadr == np.arange(m.nv)).all()
     data = dm.model.createData()
-    worst_m = worst_b = worst_x = 0.0
+    worst = {"mass_matrix_kg_m2": 0.0, "bias_N_m": 0.0, "closure_residual_m": 0.0}
     for q, v in _random_states(dm, 8, seed=7):
         _set_mj_state(m, d, dm, q, v)
         mujoco.mj_forward(m, d)
         mass = full_mass_matrix(m, d)
         ref = _symmetric(pin.crba(dm.model, data, q))[np.ix_(idx, idx)]
-        worst_m = max(worst_m, float(np.abs(mass - ref).max()))
+        worst["mass_matrix_kg_m2"] = max(
+            worst["mass_matrix_kg_m2"], float(np.abs(mass - ref).max())
+        )
         bias = pin.rnea(dm.model, data, q, v, np.zeros(dm.model.nv))[idx]
-        worst_b = max(worst_b, float(np.abs(d.qfrc_bias - bias).max()))
-        worst_x = max(worst_x, _site_residual(m, d))
-    assert worst_m < DYNAMICS_TOL, worst_m
-    assert worst_b < DYNAMICS_TOL, worst_b
-    assert worst_x < 1e-12  # assembled by the URDF model, closed in MuJoCo's geometry
+        worst["bias_N_m"] = max(worst["bias_N_m"], float(np.abs(d.qfrc_bias - bias).max()))
+        worst["closure_residual_m"] = max(worst["closure_residual_m"], _site_residual(m, d))
+    return worst
+
+
+def test_mujoco_mass_matrix_and_bias_match_the_urdf(delta: DeltaModel, mj_model) -> None:
+    """MuJoCo's M(q) (armature included) and bias c(q, v) + g(q) against Pinocchio's on
+    the URDF, at closed states, joint by joint (by name)."""
+    worst = mujoco_against_the_urdf(delta, mj_model)
+    assert worst["mass_matrix_kg_m2"] < DYNAMICS_TOL, worst
+    assert worst["bias_N_m"] < DYNAMICS_TOL, worst
+    assert worst["closure_residual_m"] < 1e-12  # assembled by the URDF model, closed in MuJoCo
 
 
 # -------------------------------------------------------- Pinocchio on the MJCF
@@ -270,16 +279,18 @@ def test_load_pinocchio_errors(tmp_path: Path) -> None:
     [(P, True), (P, False), (OTHER, True)],
     ids=["paper-legacy", "paper-point-anchor", "other-legacy"],
 )
-def test_pinocchio_mjcf_has_the_urdf_dynamics(params: DeltaParameters, legacy: bool) -> None:
-    """Total mass, M(q), c(q, v) + g(q), g(q) and the constrained forward dynamics of
-    Pinocchio's MJCF model against the URDF + YAML model, to 1e-9 (measured ~1e-12)."""
+def pinocchio_mjcf_against_the_urdf(params: DeltaParameters, legacy: bool) -> dict[str, float]:
+    """Pinocchio's MJCF model against the URDF + YAML model at 6 closed states: the largest
+    |difference| [SI] of the total mass, M(q), c(q, v) + g(q), g(q), the motors'
+    constrained accelerations and every joint's."""
     dm = DeltaModel.load(params)
     model, constraints, names = load_pinocchio(params=params, legacy=legacy)
     assert sorted(names) == sorted(URDF_JOINTS)
     idx = np.array([dm.q_index(n) for n in names])  # MJCF coordinate k is URDF's idx[k]
-    assert abs(pin.computeTotalMass(model) - pin.computeTotalMass(dm.model)) < 1e-12
     np.testing.assert_allclose(model.armature, dm.model.armature[idx], rtol=0, atol=1e-18)
-
+    # The armature is in the MJCF reading's mass matrix (and matters at this tolerance).
+    assert (model.armature[[names.index(j) for j in dm.motor_joints]] == params.I_act).all()
+    worst = {"total_mass_kg": abs(pin.computeTotalMass(model) - pin.computeTotalMass(dm.model))}
     data_u, data_m = dm.model.createData(), model.createData()
     cons_u = dm.constraint_models
     datas_u = dm.create_constraint_datas()
@@ -290,36 +301,43 @@ def test_pinocchio_mjcf_has_the_urdf_dynamics(params: DeltaParameters, legacy: b
     pin.initConstraintDynamics(model, data_m, constraints, datas_m)
     rng = np.random.default_rng(11)
     zero = np.zeros(model.nv)
+    motors = [names.index(j) for j in dm.motor_joints]
+
+    def keep(key: str, value: np.ndarray) -> None:
+        worst[key] = max(worst.get(key, 0.0), float(np.abs(value).max()))
+
     for q, v in _random_states(dm, 6, seed=3):
         qm, vm = q[idx], v[idx]
         m_u = _symmetric(pin.crba(dm.model, data_u, q))[np.ix_(idx, idx)]
-        m_m = _symmetric(pin.crba(model, data_m, qm))
-        assert np.abs(m_u - m_m).max() < DYNAMICS_TOL
-        assert np.abs(np.diag(m_m) - np.diag(m_u)).max() < DYNAMICS_TOL
+        keep("mass_matrix_kg_m2", _symmetric(pin.crba(model, data_m, qm)) - m_u)
         nle_u = pin.rnea(dm.model, data_u, q, v, zero)[idx]
-        assert np.abs(pin.rnea(model, data_m, qm, vm, zero) - nle_u).max() < DYNAMICS_TOL
+        keep("bias_N_m", pin.rnea(model, data_m, qm, vm, zero) - nle_u)
         g_u = pin.computeGeneralizedGravity(dm.model, data_u, q)[idx]
-        assert np.abs(pin.computeGeneralizedGravity(model, data_m, qm) - g_u).max() < (DYNAMICS_TOL)
+        keep("gravity_N_m", pin.computeGeneralizedGravity(model, data_m, qm) - g_u)
         tau = np.zeros(model.nv)
         tau[dm.motor_v] = rng.normal(0.0, 3.0, 3)
-        a_u = pin.constraintDynamics(
-            dm.model, data_u, q, v, tau, cons_u, datas_u, pin.ProximalSettings(1e-12, 1e-10, 100)
-        ).copy()
+        settings = pin.ProximalSettings(1e-12, 1e-10, 100)
+        a_u = pin.constraintDynamics(dm.model, data_u, q, v, tau, cons_u, datas_u, settings).copy()
         a_m = pin.constraintDynamics(
-            model,
-            data_m,
-            qm,
-            vm,
-            tau[idx],
-            constraints,
-            datas_m,
-            pin.ProximalSettings(1e-12, 1e-10, 100),
+            model, data_m, qm, vm, tau[idx], constraints, datas_m, settings
         ).copy()
-        motors = [names.index(j) for j in dm.motor_joints]
-        assert np.abs(a_m[motors] - a_u[dm.motor_v]).max() < DYNAMICS_TOL
-        assert np.abs(a_m - a_u[idx]).max() < 1e-8  # every joint, platform included
-    # The armature is in the MJCF reading's mass matrix (and matters at this tolerance).
-    assert (model.armature[[names.index(j) for j in dm.motor_joints]] == params.I_act).all()
+        keep("motor_accelerations_rad_s2", a_m[motors] - a_u[dm.motor_v])
+        keep("joint_accelerations_rad_s2_m_s2", a_m - a_u[idx])
+    return worst
+
+
+@pytest.mark.parametrize(
+    ("params", "legacy"),
+    [(P, True), (P, False), (OTHER, True)],
+    ids=["paper-legacy", "paper-point-anchor", "other-legacy"],
+)
+def test_pinocchio_mjcf_has_the_urdf_dynamics(params: DeltaParameters, legacy: bool) -> None:
+    """Total mass, M(q), c(q, v) + g(q), g(q) and the constrained forward dynamics of
+    Pinocchio's MJCF model against the URDF + YAML model, to 1e-9 (measured ~1e-12)."""
+    worst = pinocchio_mjcf_against_the_urdf(params, legacy)
+    assert worst.pop("total_mass_kg") < 1e-12
+    assert worst.pop("joint_accelerations_rad_s2_m_s2") < 1e-8  # every joint, platform included
+    assert max(worst.values()) < DYNAMICS_TOL, worst
 
 
 # ------------------------------------------------------------ MuJoCo simulates it
@@ -377,16 +395,18 @@ def _run_pd(plant, q_d: np.ndarray) -> np.ndarray:
     return out
 
 
-@pytest.fixture(scope="module")
-def cycle_runs() -> dict[str, object]:
+def cross_check(q_d: np.ndarray, matched_gains: bool = True) -> dict[str, object]:
+    """MuJoCo (soft connects at the cross-check's settings) and FullPlant (Baumgarte gains
+    MuJoCo's, or the plant's defaults), RK4 at 0.1 ms both, PD-held along ``q_d``: the motor
+    angles of both, the wall times, MuJoCo's warnings and closure residual."""
     from delta_pin.dynamics import FullPlant
 
-    q_d = _reference_angles()
     mjp = MujocoPlant(dt=CYCLE_DT, integrator="RK4", solref=CYCLE_SOLREF, solimp=CYCLE_SOLIMP)
     t0 = time.perf_counter()
     q_mj = _run_pd(mjp, q_d)
     t_mj = time.perf_counter() - t0
-    full = FullPlant(dt=CYCLE_DT, integrator="rk4", baumgarte=mjp.closure_baumgarte())
+    gains = {"baumgarte": mjp.closure_baumgarte()} if matched_gains else {}
+    full = FullPlant(dt=CYCLE_DT, integrator="rk4", **gains)
     t0 = time.perf_counter()
     q_pin = _run_pd(full, q_d)
     t_pin = time.perf_counter() - t0
@@ -398,7 +418,13 @@ def cycle_runs() -> dict[str, object]:
         "times": (t_mj, t_pin),
         "warnings": mjp.warnings(),
         "residual": float(np.abs(mjp.closure_residual()).max()),
+        "error_rad": float(np.abs(q_mj - q_pin).max()),
     }
+
+
+@pytest.fixture(scope="module")
+def cycle_runs() -> dict[str, object]:
+    return cross_check(_reference_angles())
 
 
 def test_mujoco_follows_pinocchio_on_a_pd_pick_and_place(cycle_runs) -> None:
@@ -535,16 +561,14 @@ def test_plant_without_mujoco_names_the_install(monkeypatch: pytest.MonkeyPatch)
 def test_mujoco_follows_pinocchio_over_the_whole_default_cycle() -> None:
     """The same cross-check over the whole 9.8 s pick-and-place cycle of the paper's
     scenario 1 (all its moves and rests), PD-held, RK4 at 0.1 ms on both sides."""
-    from delta_pin.dynamics import FullPlant
     from delta_pin.trajectory.cycle import default_cycle
 
     q_d = default_cycle().precompute(CYCLE_DT).q
-    mjp = MujocoPlant(dt=CYCLE_DT, integrator="RK4", solref=CYCLE_SOLREF, solimp=CYCLE_SOLIMP)
-    q_mj = _run_pd(mjp, q_d)
-    full = FullPlant(dt=CYCLE_DT, integrator="rk4", baumgarte=mjp.closure_baumgarte())
-    q_pin = _run_pd(full, q_d)
-    assert np.abs(q_mj - q_pin).max() < CROSS_TOL
-    assert mjp.warnings() == {}
+    runs = cross_check(q_d)
+    q_pin = runs["pinocchio"]
+    assert isinstance(q_pin, np.ndarray)
+    assert runs["error_rad"] < CROSS_TOL  # type: ignore[operator]
+    assert runs["warnings"] == {}
     # it followed the whole cycle: a lag during the moves (the PD has no velocity
     # feed-forward), the gravity sag of about 1.4e-3 rad at the end
     assert np.abs(q_pin[1:] - q_d).max() < 0.15

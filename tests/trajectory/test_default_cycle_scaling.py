@@ -9,6 +9,7 @@ import math
 import sys
 from dataclasses import fields
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -290,24 +291,41 @@ def test_only_the_arm_and_forearm_lengths_set_the_scale() -> None:
             assert workspace_scale(p) == 1.0, (f.name, value, other)
 
 
+#: The robots of docs/trajectory.md's table, by the name it shows.
+TABLE_ROBOTS = {
+    "paper": DeltaParameters(),
+    "FlexPicker-sized": ROBOTS["flexpicker"],
+    "L = 0.2, l = 0.45": ROBOTS["L0.2-l0.45"],
+    "small": ROBOTS["small"],
+}
+
+
+def scaling_figures(p: DeltaParameters) -> dict[str, Any]:
+    """The scaled default cycle of robot ``p``, sampled every 1 ms: s, the pick, the peak
+    platform speed and joint rate, the joints' range (scripts/agreements.py writes these to
+    docs/results/agreements.json, which docs/trajectory.md's table is written from)."""
+    traj = default_cycle(p)
+    ref = traj.precompute(DT)
+    assert traj.pick is not None
+    return {
+        "lengths_L_l_Rb_Rp_m": [p.L, p.l, p.Rb, p.Rp],
+        "scale": workspace_scale(p),
+        "pick_m": [float(v) for v in traj.pick],
+        "peak_speed_m_s": float(np.linalg.norm(ref.dx, axis=1).max()),
+        "peak_joint_rate_rad_s": float(np.abs(ref.dq).max()),
+        "joints_min_max_deg": [float(np.degrees(ref.q.min())), float(np.degrees(ref.q.max()))],
+    }
+
+
 def test_the_docs_table_is_measured() -> None:
-    """docs/trajectory.md's table, row by row, against the scaled cycles sampled at 1 ms."""
-    text = (Path(__file__).resolve().parents[2] / "docs" / "trajectory.md").read_text()
-    rows = [line.strip("|").split("|") for line in text.splitlines() if line.startswith("| ")]
-    rows = [[c.strip() for c in row] for row in rows[1:]]  # the header first
-    geometries = set()
-    for _, lengths, s_text, pick, speed, rate, joints in rows:
-        L, l, Rb, Rp = (float(v) for v in lengths.split(","))  # noqa: E741
-        p = DeltaParameters(L=L, l=l, Rb=Rb, Rp=Rp)
-        geometries.add((L, l, Rb, Rp))
-        traj = default_cycle(p)
-        ref = traj.precompute(DT)
-        assert float(s_text) == pytest.approx(workspace_scale(p), abs=5e-5)
-        assert traj.pick is not None
-        assert pick == f"({traj.pick[0]:.4f}, 0, {traj.pick[2]:.4f})"
-        assert speed == f"{np.linalg.norm(ref.dx, axis=1).max():.2f}"
-        assert rate == f"{np.abs(ref.dq).max():.2f}"
-        lo, hi = np.degrees(ref.q.min()), np.degrees(ref.q.max())
-        assert joints == f"{lo:.0f} to {hi:.0f}"
-    for p in (ROBOTS["flexpicker"], ROBOTS["L0.2-l0.45"], ROBOTS["small"], DeltaParameters()):
-        assert (p.L, p.l, p.Rb, p.Rp) in geometries
+    """docs/results/agreements.json's figures, which docs/trajectory.md's table shows, are the
+    scaled cycles' sampled at 1 ms now (scripts/tables.py --check covers the table itself)."""
+    import json
+
+    path = Path(__file__).resolve().parents[2] / "docs" / "results" / "agreements.json"
+    written = json.loads(path.read_text())["cycle_scaling"]
+    assert list(written) == list(TABLE_ROBOTS)
+    for name, p in TABLE_ROBOTS.items():
+        now = scaling_figures(p)
+        for key, value in now.items():
+            np.testing.assert_allclose(written[name][key], value, rtol=1e-9, err_msg=key)
