@@ -48,7 +48,9 @@ __all__ = [
 #: (the controller's state updated, nothing recorded).
 OK, STATE_DIVERGED, REFUSED, TORQUE_DIVERGED = 0, 1, 2, 3
 
-_CONTROL = ("pd_torque", "pid_torque", "pdbsnn_torque")
+#: The controller kernels in the order they call each other (``_basis`` before
+#: ``pdbsnn_torque``, which calls it): the batch engine's own list.
+_CONTROL = control.HELPERS
 
 
 def control_instant(
