@@ -96,7 +96,18 @@ def kernels() -> dict[str, Any]:
     for name, mass_model in t.CONFIGS:
         case = t._case(name, mass_model)
         worst[f"{name}/{mass_model}"] = t.worst_against_pinocchio(case, t._twin(case))
-    return {"states_per_case": t.N_STATES, "max_relative_difference": worst}
+    plant = {f"{n}/{m}": t.worst_against_the_full_plant(n, m) for n, m in t.CONFIGS}
+    return {
+        "states_per_case": t.N_STATES,
+        "max_relative_difference": worst,
+        "random_inertias_max_relative_difference": {
+            f"seed {seed}": t.worst_with_random_inertias(seed) for seed in (1, 2)
+        },
+        "forward_dynamics_vs_full_plant_max_relative_difference": {
+            k: w for k, (w, _) in plant.items()
+        },
+        "forward_dynamics_vs_full_plant_states": {k: n for k, (_, n) in plant.items()},
+    }
 
 
 def closure_drift() -> dict[str, Any]:

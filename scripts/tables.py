@@ -743,7 +743,19 @@ def kernel_agreement() -> str:
         cells = [f"{_g(w['none'][q])} / {_g(w['payload'][q])}" for q in ("M", "bias", "G", "ddq")]
         rows.append([f"{robot}, {mass_model}", "none / with", *cells])
     header = ["robot, mass model", "payload", "M", "C dq", "G", "ddq"]
-    return _table(header, rows) + _made_by("agreements")
+    spread = d["random_inertias_max_relative_difference"].values()
+    inertias = ", ".join(
+        f"{_g(max(w[q] for w in spread))} ({label})"
+        for q, label in (("M", "M"), ("bias", "C dq"), ("G", "G"))
+    )
+    plant = d["forward_dynamics_vs_full_plant_max_relative_difference"].values()
+    states = set(d["forward_dynamics_vs_full_plant_states"].values())
+    return (
+        _table(header, rows) + "\nWith random inertias on every body (two robots, 60 states each): "
+        f"{inertias}. ddq against `FullPlant.forward_dynamics`: {_g(min(plant), 1)} to "
+        f"{_g(max(plant), 1)} ({'/'.join(str(n) for n in sorted(states))} states per case).\n"
+        + _made_by("agreements")
+    )
 
 
 def closure_drift() -> str:

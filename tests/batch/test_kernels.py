@@ -259,10 +259,10 @@ def test_the_batch_loops_equal_the_single_kernels(case: Case, twin: dict[str, np
     assert np.array_equal(ddq[:5][mask[:5]], twin["ddq"][:5][mask[:5]])
 
 
-@pytest.mark.parametrize("name", list(ROBOTS))
-@pytest.mark.parametrize("mass_model", ["distributed", "lumped"])
-def test_forward_dynamics_equals_the_full_plant(name: str, mass_model: str) -> None:
-    """ddq against FullPlant.forward_dynamics (pin.constraintDynamics on the cut tree)."""
+def worst_against_the_full_plant(name: str, mass_model: str) -> tuple[float, int]:
+    """The largest relative difference of the kernel's ddq to FullPlant.forward_dynamics
+    (pin.constraintDynamics on the cut tree) over 50 random states for each of four payloads,
+    and the number of states."""
     params = ROBOTS[name]
     rng = np.random.default_rng(7 + len(name) + (mass_model == "lumped"))
     plant = FullPlant(params=params, mass_model=mass_model)  # type: ignore[arg-type]
@@ -285,6 +285,14 @@ def test_forward_dynamics_equals_the_full_plant(name: str, mass_model: str) -> N
             worst = max(worst, _rel(ddq, ref))
             count += 1
         done += count
+    return worst, done
+
+
+@pytest.mark.parametrize("name", list(ROBOTS))
+@pytest.mark.parametrize("mass_model", ["distributed", "lumped"])
+def test_forward_dynamics_equals_the_full_plant(name: str, mass_model: str) -> None:
+    """ddq against FullPlant.forward_dynamics (pin.constraintDynamics on the cut tree)."""
+    worst, done = worst_against_the_full_plant(name, mass_model)
     print(f"\n{name}-{mass_model}: ddq vs FullPlant, {done} states, max relative {worst:.3g}")
     assert worst <= TOL_PLANT
 
@@ -321,11 +329,11 @@ def _random_inertia(rng: np.random.Generator, scale: float) -> Any:
     return pin.Inertia(float(rng.uniform(0.05, 0.5)), rng.uniform(-0.05, 0.05, 3), rot)
 
 
-@pytest.mark.parametrize("seed", [1, 2])
-def test_any_inertia_on_any_body_is_read_and_matches_pinocchio(seed: int) -> None:
+def worst_with_random_inertias(seed: int) -> dict[str, float]:
     """Random inertias (mass, centre of mass off every axis, full rotational inertia) on every
     body the closed form reads (arms, cross links, rods, the platform's slides and hinges):
-    the kernel, fed by the edited model, still equals Pinocchio on that model."""
+    the largest relative difference of the kernel, fed by the edited model, to Pinocchio on
+    that model, at 60 states (seed 2: the other robot)."""
     rng = np.random.default_rng(seed)
     delta = DeltaModel.load(OTHER if seed == 2 else None)
     m = delta.model
@@ -350,6 +358,14 @@ def test_any_inertia_on_any_body_is_read_and_matches_pinocchio(seed: int) -> Non
         worst["bias"] = max(worst["bias"], _rel(b, fm.coriolis_matrix(q, dq) @ dq))
         worst["G"] = max(worst["G"], _rel(g, fm.gravity(q)))
         done += 1
+    return worst
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_any_inertia_on_any_body_is_read_and_matches_pinocchio(seed: int) -> None:
+    """Random inertias on every body the closed form reads: the kernel, fed by the edited
+    model, still equals Pinocchio on that model."""
+    worst = worst_with_random_inertias(seed)
     print(f"\nrandom inertias (seed {seed}): max relative error vs Pinocchio {worst}")
     assert max(worst.values()) <= TOL_PINOCCHIO, worst
 
