@@ -475,11 +475,169 @@ def study_scenario2() -> str:
 # --- benchmark results files --------------------------------------------------------
 
 
+def _made_by(name: str) -> str:
+    """The line under a table written from ``docs/results/NAME.json``: the file, the command
+    that wrote it and the machine it ran on (scripts/results_file.py records them)."""
+    m = _json(RESULTS / f"{name}.json")["made_by"]
+    load = m["load_average_1_5_15_min"][0]
+    return (
+        f"\nWritten from `docs/results/{name}.json` (`{m['command']}`; {m['cpu_count']} CPUs, "
+        f"load average {load:g}; Python {m['versions']['python']}, pin "
+        f"{m['versions'].get('pin', '?')}).\n"
+    )
+
+
+def kinematics_cost() -> str:
+    """``bench_kinematics.py --json``: microseconds per point, one point and vectorised."""
+    data = _json(RESULTS / "bench_kinematics.json")
+    names = {
+        "inverse_kinematics": "inverse kinematics",
+        "forward_kinematics": "forward kinematics",
+        "jacobian": "Jacobian",
+    }
+    ops = data["operations"]
+    rows = [
+        [label, f"{ops[k]['one_point_us']:.3g}", f"{ops[k]['vectorised_us_per_point']:.2g}"]
+        for k, label in names.items()
+    ]
+    lean = ops["forward_kinematics"]["one_point_lean_float_path_us"]
+    rows.append(["forward kinematics, `forward_kinematics_one` (floats)", f"{lean:.2g}", ""])
+    header = ["operation", "one point [us]", f"vectorised over {data['points']:g} points [us]"]
+    return _table(header, rows) + _made_by("bench_kinematics")
+
+
+def plant_cost() -> str:
+    """``bench_plant.py --json``: each plant's step against its bare dynamics calls."""
+    data = _json(RESULTS / "bench_plant.json")
+    full, simple = data["full_plant"], data["simplified_plant"]
+    semi = full["semi-implicit"]
+    wall = data["run_10_s_1_kHz_rk4_pd_held_wall_s"]
+    rows = [
+        [
+            "FullPlant step / one bare `pin.constraintDynamics` call, semi-implicit "
+            "(1 call a step; target 1.3)",
+            f"**{semi['step_over_bare_call']:.2f}** ({semi['step_us']:.1f} us against "
+            f"{semi['bare_call_us']:.1f} us)",
+        ],
+        [
+            "FullPlant step / its bare calls, midpoint (2 calls) and RK4 (4 calls)",
+            f"{full['midpoint']['step_over_its_bare_calls']:.2f} and "
+            f"{full['rk4']['step_over_its_bare_calls']:.2f} per call",
+        ],
+        [
+            "SimplifiedPlant step / its bare `PaperModel.forward_floats` calls, semi-implicit, "
+            "midpoint and RK4",
+            ", ".join(f"{simple[i]['step_over_its_bare_calls']:.2f}" for i in simple),
+        ],
+        [
+            "`PaperModel.forward_dynamics`",
+            f"{data['paper_model_forward_dynamics_us']:.0f} us a call",
+        ],
+        [
+            "10 s at 1 kHz, PD-held, RK4: simplified plant / full plant",
+            f"{wall['simplified']:.2f} s / {wall['full']:.2f} s wall",
+        ],
+    ]
+    return _table(["quantity", "one run"], rows) + _made_by("bench_plant")
+
+
+def sweep_throughput() -> str:
+    """``bench_sweep.py --json``: cases per minute on 1 and 2 workers, pool and Dask."""
+    data = _json(RESULTS / "bench_sweep.json")
+    rows = []
+    for engine, e in data["engines"].items():
+        one, two = e["1_workers"], e["2_workers"]
+        ok = min(r["rows_by_status"].get("ok", 0) for r in (one, two))
+        rows.append(
+            [
+                {"pool": "pool", "dask": "Dask"}[engine],
+                f"{one['cases_per_min']:.0f} ({one['steady_cases_per_min']:.0f})",
+                f"{two['cases_per_min']:.0f} ({two['steady_cases_per_min']:.0f})",
+                f"**{e['2_vs_1_whole_session']:.2f}** ({e['2_vs_1_steady_state']:.2f})",
+                f"{one['cores_used']:.2f} / {two['cores_used']:.2f}",
+                f"{one['load_average_before_after'].split('/')[0]} to "
+                f"{two['load_average_before_after'].split('-> ')[1].split('/')[0]}",
+                f"{ok} of {data['cases']}",
+            ]
+        )
+    header = [
+        "engine",
+        "1 worker [cases/min] (steady state)",
+        "2 workers [cases/min] (steady state)",
+        "2 vs 1, whole session (steady state)",
+        "cores the workers got, 1 / 2",
+        "load average (1 min)",
+        "rows ok",
+    ]
+    same = "the same" if data["identical_rows"] else "NOT the same"
+    return (
+        _table(header, rows)
+        + f"\n{data['cases']} cases of {data['robot_time_s']:g} s of robot time on the "
+        f"{data['engine']} engine; the four runs gave {same} rows.\n" + _made_by("bench_sweep")
+    )
+
+
+def _mujoco_part(title: str) -> str:
+    text = MUJOCO_RESULTS.read_text(encoding="utf-8")
+    return text.split(title, 1)[1].split("\n\n", 1)[0]
+
+
+EXTRAPOLATED = r"dt = ([\d.e-]+) s; order ([\d.]+) extrapolates to dt ~ ([\d.e-]+) s, ~([\d.]+)"
+
+
+def mujoco_matched_accuracy() -> str:
+    """Section (a) of benchmarks/RESULTS_mujoco.txt: each scheme at the largest step with
+    error <= the tolerance (or where order 1 extrapolates it), and the ratios ours / MuJoCo."""
+    part = _mujoco_part("(a) Cost per simulated second")
+    calls = {"midpoint": "2 calls a step", "rk4": "4 calls; the default"}
+    rows, costs = [], {}
+    for line in part.splitlines():
+        words = line.split()
+        if len(words) < 3 or words[0] not in ("ours", "MuJoCo"):
+            continue
+        sim, integ = words[0], words[1]
+        label = f"{sim}, {'RK4' if integ == 'rk4' else integ}"
+        if integ in calls and sim == "ours":
+            label += f" ({calls[integ]})"
+        if words[2] == "not":
+            m = re.search(EXTRAPOLATED, line)
+            assert m, line
+            low, dt = 1e3 * float(m[1]), 1e6 * float(m[3])
+            step = f"not reached down to {low:g} ms; ~{dt:g} us by order {m[2]}"
+            rows.append([label, step, "> 1e-6", f"~{m[4]} (extrapolated)"])
+        else:
+            cost = float(words[4])
+            costs[(sim, integ)] = cost
+            mark = "**" if "selected" in line else ""
+            step, err = f"{1e3 * float(words[2]):g} ms", _small(float(words[3]))
+            rows.append([label, step, err, f"{mark}{cost:.3f}{mark}"])
+    ratio = re.search(r"ratio ours / MuJoCo = .* = ([\d.]+) \(target (.*?)\)", part)
+    pair = re.search(r"paired \((.*?)\): median ([\d.]+), range ([\d.]+) - ([\d.]+)", part)
+    assert ratio and pair, part
+    rows.append(
+        [
+            "**ours (selected) / MuJoCo (selected)**",
+            "",
+            "",
+            f"**{ratio[1]}** (target {ratio[2]}; {pair[1]}: median {pair[2]}, "
+            f"range {pair[3]} to {pair[4]})",
+        ]
+    )
+    rk4 = costs[("ours", "rk4")] / costs[("MuJoCo", "RK4")]
+    rows.append(["ours with the default RK4 / MuJoCo RK4", "", "", f"{rk4:.2f}"])
+    header = [
+        "at the largest step with error <= 1e-6 rad",
+        "step",
+        "error [rad]",
+        "cost [s per simulated s]",
+    ]
+    return _table(header, rows)
+
+
 def mujoco_work_precision() -> str:
     """Section (b) of benchmarks/RESULTS_mujoco.txt (``python benchmarks/bench_mujoco.py``'s
     output): error / cost per step, for the schemes the page compares."""
-    text = MUJOCO_RESULTS.read_text(encoding="utf-8")
-    part = text.split("(b) Work-precision", 1)[1].split("\n\n", 1)[0]
+    part = _mujoco_part("(b) Work-precision")
     cells: dict[tuple[str, float], str] = {}
     for line in part.splitlines()[2:]:
         words = line.split()
@@ -500,6 +658,164 @@ def mujoco_work_precision() -> str:
     return _table(header, rows)
 
 
+# --- the agreements (docs/results/agreements.json, scripts/agreements.py) ---------------
+
+
+def _agreements(section: str) -> Any:
+    return _json(RESULTS / "agreements.json")[section]
+
+
+def inverse_dynamics_checks() -> str:
+    """tests/dynamics/test_inverse_dynamics.py's checks, by their own functions."""
+    d = _agreements("inverse_dynamics")
+    w = d["external_wrench"]
+    rows = [
+        [
+            "the torques, fed to `FullPlant`'s constrained forward dynamics, give back ddq "
+            "(no payload, and a 1 kg box)",
+            f"{_g(d['forward_dynamics_ddq_rad_s2'])} rad/s^2",
+        ],
+        [
+            "closure forces against `FullPlant`'s `lambda_c` (rotated)",
+            f"{_g(d['closure_forces_N'])} N",
+        ],
+        [
+            "`lumped` model against `PaperModel.inverse_dynamics`, 0.7 kg payload (asserted 1e-6)",
+            f"{_g(d['lumped_vs_paper_model_0_7_kg_N_m'])} N m",
+        ],
+        [
+            "at rest (0 and 1 kg), the six forces against (m_p + payload) g; their moment about "
+            "the centre; the plant held by the torques",
+            f"{_g(d['rest_force_balance_N'])} N; {_g(d['rest_moment_N_m'])} N m; "
+            f"ddq {_g(d['rest_held_ddq_rad_s2'])} rad/s^2",
+        ],
+        [
+            "an external wrench: forces balance weight - F, moments -M; extra torque -J^T F",
+            f"{_g(w['force_N'])} N; {_g(w['moment_N_m'])} N m; {_g(w['torque_N_m'])} N m",
+        ],
+        [
+            "MuJoCo (`delta.xml`) held at pick by the `statics` torques (examples/mujoco_mjcf.py; "
+            "tests/test_examples.py runs 0.2 s, asserted 1e-8)",
+            f"motors move {_g(d['mujoco_held_at_pick_0_5_s_motor_drift_rad'])} rad in 0.5 s",
+        ],
+    ]
+    return _table(["check", "agreement"], rows) + _made_by("agreements")
+
+
+def mjcf_cross_checks() -> str:
+    """tests/robot/test_mjcf.py's cross-checks, by their own functions."""
+    d = _agreements("mjcf")
+    readings = d["pinocchio_mjcf_vs_urdf"].values()
+    mass = max(r["total_mass_kg"] for r in readings)
+    dyn = max(max(r["mass_matrix_kg_m2"], r["bias_N_m"], r["gravity_N_m"]) for r in readings)
+    motors = max(r["motor_accelerations_rad_s2"] for r in readings)
+    mj, pp = d["mujoco_vs_urdf"], d["pick_and_place_2_s_rad"]
+    rows = [
+        [
+            "Pinocchio from our MJCF vs our URDF + YAML (both anchorings, two robots): mass; "
+            "M(q), bias, gravity",
+            f"{_g(mass, 1)} kg; {_g(dyn, 1)} (SI)",
+        ],
+        ["same, constrained forward dynamics (motor accelerations)", f"{_g(motors)} rad/s^2"],
+        [
+            "MuJoCo vs our model: M(q) with armature; bias forces",
+            f"{_g(mj['mass_matrix_kg_m2'], 1)} kg m^2; {_g(mj['bias_N_m'], 1)} N m",
+        ],
+        [
+            "MuJoCo vs `FullPlant`, PD-held pick-and-place over 2 s, RK4 at 0.1 ms both",
+            f"{_g(pp['matched_baumgarte'])} rad ({_g(pp['default_baumgarte'])} with our default "
+            "Baumgarte gains)",
+        ],
+        [
+            "same over the whole 9.8 s default cycle (slow test)",
+            f"{_g(d['default_cycle_9_8_s_rad'])} rad",
+        ],
+    ]
+    return _table(["what", "agreement"], rows) + _made_by("agreements")
+
+
+def kernel_agreement() -> str:
+    """tests/batch/test_kernels.py's closed form against FullModel, per robot and mass model."""
+    d = _agreements("kernels")
+    rows = []
+    for key, w in d["max_relative_difference"].items():
+        robot, mass_model = key.split("/")
+        cells = [f"{_g(w['none'][q])} / {_g(w['payload'][q])}" for q in ("M", "bias", "G", "ddq")]
+        rows.append([f"{robot}, {mass_model}", "none / with", *cells])
+    header = ["robot, mass model", "payload", "M", "C dq", "G", "ddq"]
+    spread = d["random_inertias_max_relative_difference"].values()
+    inertias = ", ".join(
+        f"{_g(max(w[q] for w in spread))} ({label})"
+        for q, label in (("M", "M"), ("bias", "C dq"), ("G", "G"))
+    )
+    plant = d["forward_dynamics_vs_full_plant_max_relative_difference"].values()
+    states = set(d["forward_dynamics_vs_full_plant_states"].values())
+    return (
+        _table(header, rows) + "\nWith random inertias on every body (two robots, 60 states each): "
+        f"{inertias}. ddq against `FullPlant.forward_dynamics`: {_g(min(plant), 1)} to "
+        f"{_g(max(plant), 1)} ({'/'.join(str(n) for n in sorted(states))} states per case).\n"
+        + _made_by("agreements")
+    )
+
+
+def closure_drift() -> str:
+    """tests/dynamics/test_dynamics.py's drift run for each integrator at 1 ms."""
+    d = _agreements("closure_drift")
+    label = {
+        "rk4": ("RK4 + Baumgarte (default)", "4 dynamics calls"),
+        "semi-implicit": ("semi-implicit Euler + Baumgarte", "1 call"),
+        "semi-implicit+projection": (
+            "semi-implicit Euler + exact projection every step",
+            "1 call + the projection",
+        ),
+    }
+    rows = [
+        [
+            name,
+            f"{_g(d[key]['moving_60_s_m'])} m",
+            f"{_g(d[key]['holding_still_10_s_m'])} m",
+            f"{calls}: {d[key]['pd_held_step_us']:.0f} us",
+        ]
+        for key, (name, calls) in label.items()
+    ]
+    header = [
+        "integrator at 1 ms",
+        "closure drift, moving 60 s with payload changes",
+        "holding still 10 s",
+        "cost of a PD-held step",
+    ]
+    return _table(header, rows) + _made_by("agreements")
+
+
+def cycle_scaling() -> str:
+    """The scaled default cycle per robot size (tests/trajectory/test_default_cycle_scaling.py)."""
+    rows = []
+    for name, f in _agreements("cycle_scaling").items():
+        x, _, z = f["pick_m"]
+        lo, hi = f["joints_min_max_deg"]
+        rows.append(
+            [
+                name,
+                ", ".join(f"{v:g}" for v in f["lengths_L_l_Rb_Rp_m"]),
+                f"{f['scale']:.4f}".rstrip("0").rstrip("."),
+                f"({x:.4f}, 0, {z:.4f})",
+                f"{f['peak_speed_m_s']:.2f}",
+                f"{f['peak_joint_rate_rad_s']:.2f}",
+                f"{lo:.0f} to {hi:.0f}",
+            ]
+        )
+    header = [
+        "robot",
+        "L, l, Rb, Rp [m]",
+        "s",
+        "pick [m]",
+        "peak speed [m/s]",
+        "peak joint rate [rad/s]",
+        "joints [deg]",
+    ]
+    return _table(header, rows) + _made_by("agreements")
+
+
 #: Every table, by the name its markers carry.
 TABLES: dict[str, Callable[[], str]] = {
     "plants": plants,
@@ -514,6 +830,15 @@ TABLES: dict[str, Callable[[], str]] = {
     "tools-short": tools_short,
     "tool-sections": tool_sections,
     "mujoco-work-precision": mujoco_work_precision,
+    "mujoco-matched-accuracy": mujoco_matched_accuracy,
+    "kinematics-cost": kinematics_cost,
+    "plant-cost": plant_cost,
+    "sweep-throughput": sweep_throughput,
+    "inverse-dynamics-checks": inverse_dynamics_checks,
+    "mjcf-cross-checks": mjcf_cross_checks,
+    "kernel-agreement": kernel_agreement,
+    "closure-drift": closure_drift,
+    "cycle-scaling": cycle_scaling,
     "paper-tables": paper_tables,
     "rest-errors": rest_errors,
     "study-baselines": study_baselines,
