@@ -38,15 +38,37 @@ def compile_module(module: Any, names: Sequence[str], extra: dict[str, Any] | No
 
         _listen()
         space: dict[str, Any] = {**vars(module), **(extra or {})}
+        digest = _digest(module, extra or {})
         for name in names:
             f = getattr(module, name)
             g = types.FunctionType(f.__code__, space, f.__name__, f.__defaults__, f.__closure__)
-            g.__qualname__, g.__module__ = f.__qualname__, f.__module__
+            g.__qualname__, g.__module__ = f"{f.__qualname__}_{digest}", f.__module__
             dispatcher = numba.njit(cache=True, error_model="numpy")(g)
             space[name] = dispatcher
             _ours.add(id(dispatcher))
         _built[key] = {name: space[name] for name in names}
     return types.SimpleNamespace(**_built[key])
+
+
+def _digest(module: Any, extra: dict[str, Any]) -> str:
+    """A digest of the module's source and of the sources of the compiled functions it
+    calls (``extra``'s dispatchers). numba keys a cached function on its own file only: a
+    caller cached before an edit of its callee's file would keep the callee's old code
+    (the batch kernels' names carry such a digest too, docs/batch.md)."""
+    import hashlib
+    import sys
+    from pathlib import Path
+
+    files = {str(module.__file__)}
+    for f in extra.values():
+        origin = getattr(getattr(f, "py_func", None), "__module__", None)
+        mod = sys.modules.get(origin) if origin else None
+        if mod is not None and getattr(mod, "__file__", None):
+            files.add(str(mod.__file__))
+    h = hashlib.sha256()
+    for path in sorted(files):
+        h.update(Path(path).read_bytes())
+    return h.hexdigest()[:12]
 
 
 def _listen() -> None:
