@@ -93,6 +93,19 @@ def env(**extra: str) -> dict[str, str]:
     return out
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _compiled_kernels(tmp_path_factory: pytest.TempPathFactory) -> None:
+    """The tests read the sweep's stderr to the byte: the kernels it runs are built (and on
+    disk) first, so that no 'compiling ... (first use)' line comes with it."""
+    folder = tmp_path_factory.mktemp("warm")
+    for extra in ((), ("--no-batch",)):
+        subprocess.run(
+            [*ENTRIES["python -m delta_pin"], str(spec(folder)), "--out",
+             str(folder / f"out{len(extra)}"), "--workers", "1", "--no-progress", *extra],
+            env=env(), capture_output=True, check=True, timeout=600,
+        )  # fmt: skip
+
+
 def spec(tmp_path: Path, text: str = TINY, name: str = "tiny.toml") -> Path:
     path = tmp_path / name
     path.write_text(text)
