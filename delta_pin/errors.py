@@ -42,6 +42,7 @@ __all__ = [
     "SweepFolderError",
     "CycleFormatError",
     "InvalidValueError",
+    "InfeasibleTimingError",
     "SizeLimitError",
     "OutputFolderError",
     "DeltaWarning",
@@ -128,6 +129,30 @@ class SizeLimitError(InvalidParameterError):
             value,
             f"{context}{need}, beyond the limit of {_bytes(limit)} (raise it with the "
             "environment variable DELTA_PIN_MAX_BYTES, or the max_bytes keyword)",
+        )
+
+
+class InfeasibleTimingError(InvalidParameterError):
+    """A path no timing can follow within the motors' limits (:mod:`delta_pin.timing`):
+    the torque limits are too low for it (the motors cannot even hold the platform
+    somewhere on it), or the planner found no feasible velocity.
+
+    Attributes:
+        name: the limit (``"torque_limit_N_m"``).
+        value: the limits as given [N m] (per motor).
+        valid: what would be accepted.
+        segment: the 0-based index of the cycle's segment that fails.
+        needed: the least torque limit [N m] that holds the platform along that segment
+            (``nan`` when it is not the holding torque that fails).
+    """
+
+    def __init__(self, value: Any, segment: int, needed: float, reason: str) -> None:
+        self.segment = int(segment)
+        self.needed = float(needed)
+        super().__init__(
+            "torque_limit_N_m",
+            value,
+            f"too low for the path: segments[{segment}] {reason}",
         )
 
 

@@ -22,6 +22,9 @@ SAMPLES: dict[str, Any] = {
     "OpenLoopWarning": lambda: errors.OpenLoopWarning(2e-3, 1e-4, 7, 0.07, "run x"),
     "InvalidParameterError": lambda: errors.InvalidParameterError("L", -1.0, "positive [m]"),
     "InvalidInputError": lambda: errors.InvalidInputError("q", [np.nan] * 3, "finite"),
+    "InfeasibleTimingError": lambda: errors.InfeasibleTimingError(
+        [1.0, 1.0, 1.0], 2, 2.5, "needs at least 2.5 N m to hold the platform"
+    ),
     "UnreachablePoseError": lambda: errors.UnreachablePoseError(Q, 2, None, "too far"),
     "SingularityError": lambda: errors.SingularityError(Q, "parallel", 1e-9, 4),
     "AssemblyError": lambda: errors.AssemblyError(Q, "the forearms cannot meet"),

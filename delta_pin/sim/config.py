@@ -510,13 +510,21 @@ def model_parameters(model_error: Mapping[str, float], params: Any = None) -> An
 def scaled_cycle(cycle: Mapping[str, Any], speed_scale: float, always: bool) -> dict[str, Any]:
     """The cycle (file format) with every duration divided by ``speed_scale`` (a quintic
     move of duration T / s has s times the speed and s^2 times the acceleration along the
-    same path), and the payload flag on every segment when ``always``."""
+    same path), and the payload flag on every segment when ``always``. A sampled segment's
+    times [s] are divided and its velocities [m/s] multiplied by ``speed_scale`` (the same
+    path, s times as fast)."""
     out = dict(cycle)
     segs = []
     for seg in cycle["segments"]:
         s = dict(seg)
         key = "duration" if "duration" in seg else "duration_s"  # both spellings are read
         s[key] = float(seg[key]) / speed_scale
+        for times in ("times", "times_s"):
+            if times in seg:
+                s[times] = [float(t) / speed_scale for t in seg[times]]
+        for vel in ("velocities", "velocities_m_per_s"):
+            if vel in seg:
+                s[vel] = [[float(c) * speed_scale for c in row] for row in seg[vel]]
         if always:
             s["payload"] = True
         segs.append(s)

@@ -265,7 +265,7 @@ def settling_times(
     timeline = cycle.timeline
     out: list[Settling] = []
     for seg in cycle.moves:
-        nxt = next((s for s in timeline[seg.index + 1 :] if s.kind == "move"), None)
+        nxt = next((s for s in timeline[seg.index + 1 :] if s.kind != "rest"), None)
         end = nxt.t_start if nxt is not None else float(tt[-1])
         b = max(band, rel_band * seg.distance)
         sel = np.flatnonzero((tt >= seg.t_end - _TIME_TOL) & (tt <= end + _TIME_TOL))

@@ -8,11 +8,11 @@ from .cycle import (
     default_cycle,
 )
 from .io import load_cycle, save_cycle
+from .sampled import Sampled, Segment
 from .segments import (
     CycleFormatError,
     Move,
     Rest,
-    Segment,
     TimedSegment,
     quintic,
     quintic_point_to_point,
@@ -29,6 +29,7 @@ __all__ = [
     "CycleFormatError",
     "Move",
     "Rest",
+    "Sampled",
     "Segment",
     "TimedSegment",
     "CartesianTrajectory",

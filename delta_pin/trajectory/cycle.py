@@ -22,7 +22,8 @@ from ..robot.parameters import DeltaParameters, as_params, workspace_scale
 from ..typing import Array, Point
 from ..validation import allocation, non_negative, positive, samples
 from .fileformat import CycleSpec, cycle_dict, decode, parse_cycle
-from .segments import CycleFormatError, Move, Rest, Segment, TimedSegment, point_field, quintic
+from .sampled import Sampled, Segment, hermite
+from .segments import CycleFormatError, Move, Rest, TimedSegment, point_field, quintic
 from .workspace import check_workspace
 
 __all__ = [
@@ -73,11 +74,13 @@ class SampledReference:
 
 
 class CartesianTrajectory:
-    """A cycle of quintic moves and rests in Cartesian space (Eqs. 17-18).
+    """A cycle of quintic moves, rests and sampled segments in Cartesian space (Eqs. 17-18).
 
     Args:
         start: the platform position at t = 0 [m].
-        segments: the :class:`Move` and :class:`Rest` segments, in order (at least one).
+        segments: the :class:`Move`, :class:`Rest` and
+            :class:`~delta_pin.trajectory.sampled.Sampled` segments, in order (at least one;
+            a sampled one starts where the cycle is, to 1e-9 m).
         params: the robot (``None``: the paper's), for the joint references and the
             workspace check.
         name, description: optional labels.
@@ -106,13 +109,15 @@ class CartesianTrajectory:
         self.params: DeltaParameters = DeltaParameters.paper() if params is None else params
         self.start: Point = point_field(start, "start")
         if isinstance(segments, (str, bytes)) or not isinstance(segments, Sequence):
-            raise CycleFormatError("must be a list of Move / Rest segments", field="segments")
+            raise CycleFormatError(
+                "must be a list of Move / Rest / Sampled segments", field="segments"
+            )
         if len(segments) == 0:
             raise CycleFormatError("a cycle needs at least one segment", field="segments")
         for i, seg in enumerate(segments):
-            if not isinstance(seg, (Move, Rest)):
+            if not isinstance(seg, (Move, Rest, Sampled)):
                 raise CycleFormatError(
-                    f"must be a Move or a Rest, got {type(seg).__name__}", segment=i
+                    f"must be a Move, a Rest or a Sampled, got {type(seg).__name__}", segment=i
                 )
         self.segments: tuple[Segment, ...] = tuple(segments)
         self.name = name
@@ -123,8 +128,15 @@ class CartesianTrajectory:
         t_start = np.concatenate([[0.0], t_end[:-1]])
         ends = []
         current = self.start
-        for seg in self.segments:
-            current = seg.to if isinstance(seg, Move) else current
+        for i, seg in enumerate(self.segments):
+            if isinstance(seg, Sampled) and math.dist(seg.points[0], current) > 1e-9:
+                raise CycleFormatError(
+                    f"the first point {seg.points[0]} m must be where the cycle is when the "
+                    f"segment starts, {current} m",
+                    segment=i,
+                    field="points",
+                )
+            current = current if isinstance(seg, Rest) else seg.to
             ends.append(current)
         starts = [self.start, *ends[:-1]]
         self.timeline: tuple[TimedSegment, ...] = tuple(
@@ -149,6 +161,9 @@ class CartesianTrajectory:
         self._p0 = np.array(starts, dtype=float)
         self._p1 = np.array(ends, dtype=float)
         self._payload = np.array([s.payload for s in self.segments], dtype=bool)
+        self._sampled = {
+            i: s.arrays() for i, s in enumerate(self.segments) if isinstance(s, Sampled)
+        }
         if check:
             check_workspace(self)
 
@@ -188,8 +203,8 @@ class CartesianTrajectory:
 
     @property
     def moves(self) -> tuple[TimedSegment, ...]:
-        """The moves on the time line."""
-        return tuple(s for s in self.timeline if s.kind == "move")
+        """The moves on the time line (the quintic and the sampled ones)."""
+        return tuple(s for s in self.timeline if s.kind != "rest")
 
     @property
     def rests(self) -> tuple[TimedSegment, ...]:
@@ -230,16 +245,18 @@ class CartesianTrajectory:
         r, r1, r2, r3 = quintic((tb - self._t0[k]) / dur)
         delta = self._p1[k] - self._p0[k]
         x = self._p0[k] + r[:, None] * delta
-        return (
-            x,
-            (r1 / dur)[:, None] * delta,
-            (r2 / dur**2)[:, None] * delta,
-            (r3 / dur**3)[:, None] * delta,
-            scalar,
-        )
+        dx = (r1 / dur)[:, None] * delta
+        ddx = (r2 / dur**2)[:, None] * delta
+        jx = (r3 / dur**3)[:, None] * delta
+        for i, seg in self._sampled.items():
+            at = k == i
+            if at.any():
+                x[at], dx[at], ddx[at], jx[at] = hermite(seg, tb[at] - self._t0[i])
+        return x, dx, ddx, jx, scalar
 
     def sample(self, t: ArrayLike) -> tuple[Array, Array, Array]:
-        """Cartesian reference at time(s) t [s] (Eqs. 17-18 per move): X [m],
+        """Cartesian reference at time(s) t [s] (Eqs. 17-18 per move, cubic Hermite pieces
+        in a sampled segment): X [m],
         dX/dt [m/s], d2X/dt2 [m/s^2], each (3,) for a scalar t, else (N, 3)."""
         x, dx, ddx, _, scalar = self._blend(t)
         if scalar:
@@ -248,7 +265,7 @@ class CartesianTrajectory:
 
     def jerk(self, t: ArrayLike) -> Array:
         """d3X/dt3 [m/s^3] at time(s) t [s], (3,) or (N, 3); it jumps at the ends of
-        each move (the later segment's value at a boundary)."""
+        each move and between a sampled segment's samples (the later value at a boundary)."""
         _, _, _, jx, scalar = self._blend(t)
         return jx[0] if scalar else jx
 

@@ -7,18 +7,29 @@ TOML shown (``delta_pin/trajectory/default_cycle.toml`` is a full example)::
     start = [0.0, 0.0, -0.62]         # [m], required
 
     [[segments]]
-    type = "move"                     # "move" or "rest", required
+    type = "move"                     # "move", "rest" or "sampled", required
     to = [-0.15, 0.0, -0.62]          # [m], required for a move, not allowed for a rest
     duration = 0.5                    # [s], > 0, required
     payload = false                   # optional (default false)
     name = "above_pick"               # optional, unique, not "start"
 
+A sampled segment (a planned timing, :mod:`delta_pin.timing`) gives the platform's
+samples instead of a target; cubic Hermite pieces join them (:mod:`.sampled`)::
+
+    [[segments]]
+    type = "sampled"
+    duration = 0.2                    # [s], the last of times
+    times = [0.0, 0.1, 0.2]           # [s] from the segment's start, 0 first, increasing
+    points = [[...], [...], [...]]    # [m], one row a time, the first where the cycle is
+    velocities = [[...], [...], [...]]  # [m/s], one row a time
+    payload = true                    # optional, as for a move
+
 Every bad input raises :class:`CycleFormatError` naming the file, the segment
 (``segments[i]``, 0-based) and the field.
 
 A field may also be spelt with its unit, as the results files embed a cycle
-(:func:`cycle_dict` with ``units=True``): ``start_m``, ``to_m``, ``duration_s``; each field
-once, in either spelling.
+(:func:`cycle_dict` with ``units=True``): ``start_m``, ``to_m``, ``duration_s``,
+``times_s``, ``points_m``, ``velocities_m_per_s``; each field once, in either spelling.
 """
 
 from __future__ import annotations
@@ -34,7 +45,8 @@ import tomli_w
 
 from ..errors import shown
 from ..typing import Point
-from .segments import CycleFormatError, Move, Rest, Segment, point_field
+from .sampled import Sampled, Segment
+from .segments import CycleFormatError, Move, Rest, point_field
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -49,12 +61,25 @@ _TOP_KEYS = ("name", "description", "start", "segments")
 _SEGMENT_KEYS = {
     "move": ("type", "to", "duration", "payload", "name"),
     "rest": ("type", "duration", "payload", "name"),
+    "sampled": ("type", "duration", "times", "points", "velocities", "payload", "name"),
 }
-_HEADER = "# delta-pin cycle. Units: positions [m], durations [s].\n"
+_REQUIRED = {
+    "move": ("to", "duration"),
+    "rest": ("duration",),
+    "sampled": ("duration", "times", "points", "velocities"),
+}
+_HEADER = "# delta-pin cycle. Units: positions [m], durations and times [s], velocities [m/s].\n"
 #: The fields' spellings with their unit: {spelling with unit: field}.
 _TOP_UNITS = {"start_m": "start"}
-_SEGMENT_UNITS = {"to_m": "to", "duration_s": "duration"}
+_SEGMENT_UNITS = {
+    "to_m": "to",
+    "duration_s": "duration",
+    "times_s": "times",
+    "points_m": "points",
+    "velocities_m_per_s": "velocities",
+}
 _PLAIN = ("start", "to", "duration")
+_SAMPLED = ("times", "points", "velocities")
 
 
 @dataclass(frozen=True)
@@ -146,12 +171,18 @@ def _segment(item: Any, i: int, source: str | Path | None) -> Segment:
     item = _without_units(item, _SEGMENT_UNITS, source, i)
     if "type" not in item:
         raise CycleFormatError(
-            "missing required field ('move' or 'rest')", path=source, segment=i, field="type"
+            "missing required field ('move', 'rest' or 'sampled')",
+            path=source,
+            segment=i,
+            field="type",
         )
     kind = item["type"]
     if not isinstance(kind, str) or kind not in _SEGMENT_KEYS:
         raise CycleFormatError(
-            f"must be 'move' or 'rest', got {shown(kind)}", path=source, segment=i, field="type"
+            f"must be 'move', 'rest' or 'sampled', got {shown(kind)}",
+            path=source,
+            segment=i,
+            field="type",
         )
     allowed = _SEGMENT_KEYS[kind]
     unknown = _unknown(item, allowed)
@@ -162,13 +193,23 @@ def _segment(item: Any, i: int, source: str | Path | None) -> Segment:
             segment=i,
             field=unknown[0],
         )
-    for key in ("to", "duration") if kind == "move" else ("duration",):
+    for key in _REQUIRED[kind]:
         if key not in item:
             raise CycleFormatError(
                 f"missing required field of a {kind}", path=source, segment=i, field=key
             )
     fields = {k: item[k] for k in ("duration", "payload", "name") if k in item}
     try:
+        if kind == "sampled":
+            seg = Sampled(
+                item["times"],
+                item["points"],
+                item["velocities"],
+                fields.get("payload", False),
+                fields.get("name"),
+            )
+            seg.check_duration(item["duration"])
+            return seg
         return Move(to=item["to"], **fields) if kind == "move" else Rest(**fields)
     except CycleFormatError as exc:
         raise exc.located(source, i) from None
@@ -179,6 +220,7 @@ def cycle_dict(spec: CycleSpec, *, units: bool = False) -> dict[str, Any]:
     with ``units``, the fields with a unit are spelt with it (``start_m``, ``to_m``,
     ``duration_s``, as the results files embed a cycle; :func:`parse_cycle` reads both)."""
     start, to, duration = ("start_m", "to_m", "duration_s") if units else _PLAIN
+    times, points, velocities = ("times_s", "points_m", "velocities_m_per_s") if units else _SAMPLED
     out: dict[str, Any] = {}
     if spec.name is not None:
         out["name"] = spec.name
@@ -191,6 +233,10 @@ def cycle_dict(spec: CycleSpec, *, units: bool = False) -> dict[str, Any]:
         if isinstance(seg, Move):
             d[to] = list(seg.to)
         d[duration] = seg.duration
+        if isinstance(seg, Sampled):
+            d[times] = list(seg.times)
+            d[points] = [list(p) for p in seg.points]
+            d[velocities] = [list(v) for v in seg.velocities]
         if seg.payload:
             d["payload"] = True
         if seg.name is not None:

@@ -19,7 +19,6 @@ __all__ = [
     "CycleFormatError",
     "Move",
     "Rest",
-    "Segment",
     "TimedSegment",
     "quintic",
     "quintic_point_to_point",
@@ -181,16 +180,13 @@ class Rest:
         return "rest"
 
 
-Segment = Move | Rest
-
-
 @dataclass(frozen=True)
 class TimedSegment:
     """A segment placed on the cycle's time line.
 
     Attributes:
         index: 0-based position in the cycle.
-        kind: ``"move"`` or ``"rest"``.
+        kind: ``"move"``, ``"rest"`` or ``"sampled"``.
         name: the segment's label or ``None``.
         t_start, t_end: its half-open interval [t_start, t_end) [s].
         x_start, x_end: the platform position at its start and end [m].
@@ -198,7 +194,7 @@ class TimedSegment:
     """
 
     index: int
-    kind: Literal["move", "rest"]
+    kind: Literal["move", "rest", "sampled"]
     name: str | None
     t_start: float
     t_end: float
@@ -213,5 +209,6 @@ class TimedSegment:
 
     @property
     def distance(self) -> float:
-        """Straight-line length |x_end - x_start| [m] (0 for a rest)."""
+        """Straight-line length |x_end - x_start| [m] (0 for a rest; a sampled segment's
+        path may be longer)."""
         return float(math.dist(self.x_end, self.x_start))

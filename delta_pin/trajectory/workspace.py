@@ -106,7 +106,7 @@ def _reason(
 def _check_times(traj: _Path, step: float) -> Array:
     """The sample times of the check: k dt within each move, and every segment boundary
     (a rest holds one point, so its ends stand for it: a long rest costs nothing)."""
-    moves = [s for s in traj.timeline if s.kind == "move"]
+    moves = [s for s in traj.timeline if s.kind != "rest"]
     with np.errstate(over="ignore", invalid="ignore"):  # t / dt overflowing: counted as NaN
         lo = np.ceil(np.array([s.t_start for s in moves]) / step)
         hi = np.floor(np.array([s.t_end for s in moves]) / step)
