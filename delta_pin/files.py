@@ -40,11 +40,11 @@ MANIFEST = "manifest.json"
 #: The jobs that write staged results folders. A folder that one of them wrote may be
 #: written again by any of them: the files of the job that writes are replaced, the files
 #: of the others are carried into the new folder. Anything else in the way is refused.
-STAGED_JOBS = ("reproduce", "study")
+STAGED_JOBS = ("reproduce", "study", "optimize")
 
 _VALID_OUT = (
-    "a new or empty folder, or a results folder that delta-pin's reproduce or study wrote "
-    "and that holds nothing its manifest does not list"
+    "a new or empty folder, or a results folder that delta-pin's reproduce, study or "
+    "optimize wrote and that holds nothing its manifest does not list"
 )
 
 

@@ -14,6 +14,7 @@ from ..errors import DeltaError
 from ..files import Terminated, sigterm_as_interrupt
 from ..progress import say
 from .model import add_compare_models, add_kinematics, add_urdf
+from .optimize import add_optimize
 from .options import Parser, Runner, add_traceback
 from .play import add_play
 from .reproduce import add_reproduce
@@ -75,6 +76,7 @@ _COMMANDS: tuple[Callable[[argparse._SubParsersAction[Parser]], Runner], ...] = 
     add_simulate,
     add_play,
     add_sweep,
+    add_optimize,
 )
 
 
