@@ -64,18 +64,16 @@ def run_timing(
 ) -> TrackedRun:
     """Run ``timing``'s cycle on the full plant (its robot and rods) carrying the timing's
     payload on the payload's segments, with ``controller`` (:data:`CONTROLLERS`:
-    computed torque on the full model, assuming the timing's payload all along, or PD +
-    BSNN), the plant's torque saturation at the
+    computed torque on the full model, or PD + BSNN; neither knows the payload, as in
+    study 1: computed torque's ``payload`` option is 0), the plant's torque saturation at the
     smallest of the timing's limits when ``saturate``; the run is a
     :class:`~delta_pin.sim.config.RunConfig` case, as ``simulate`` builds one."""
     choice("controller", controller, tuple(CONTROLLERS))
     name, model = CONTROLLERS[controller]
     carries = timing.payload_kg > 0.0
     limit = float(timing.torque_limit_N_m.min())
-    options = {"payload": timing.payload_kg} if model == "full" else {}
     config = RunConfig(
         controller=name,
-        controller_options=options,
         controller_model=model,
         plant="full",
         mass_model=timing.mass_model,

@@ -103,7 +103,10 @@ class LinePlan:
         sdd_m_per_s2: the path acceleration on each interval [m/s^2], (N,) (constant there).
         t_s: the time at each grid point from the move's start [s], (N + 1,).
         sd_max_m_per_s: the largest speed the limits allow at each grid point on its own
-            (toppra's feasible set: the limit curve) [m/s], (N + 1,).
+            (toppra's feasible set: the maximum velocity curve) [m/s], (N + 1,).
+        sd_stop_m_per_s: the largest speed at each grid point from which the move can
+            still stop at its end within the limits (toppra's controllable set: the braking
+            curve) [m/s], (N + 1,).
     """
 
     line: Line
@@ -112,6 +115,7 @@ class LinePlan:
     sdd_m_per_s2: Array = field(repr=False)
     t_s: Array = field(repr=False)
     sd_max_m_per_s: Array = field(repr=False)
+    sd_stop_m_per_s: Array = field(repr=False)
 
     @property
     def duration_s(self) -> float:
@@ -312,7 +316,7 @@ def _plan_line(
         constraints.append(toppra.constraint.JointVelocityConstraint(np.column_stack([-vel, vel])))
     try:
         algo = toppra.algorithm.TOPPRA(constraints, path, gridpoints=grid, solver_wrapper="seidel")
-        sdd, sd, _, _ = algo.compute_parameterization(0.0, 0.0, return_data=True)
+        sdd, sd, _, stop = algo.compute_parameterization(0.0, 0.0, return_data=True)
         feasible = algo.compute_feasible_sets() if sd is not None else None
     except (ValueError, ArithmeticError, toppra.exceptions.ToppraError) as exc:
         raise _infeasible(line, path, inv_dyn, tau, f"the planner failed: {exc}") from exc
@@ -324,7 +328,8 @@ def _plan_line(
     t = np.concatenate([[0.0], np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))])
     sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
     sd_max = np.sqrt(np.maximum(np.asarray(feasible, dtype=float)[:, 1], 0.0))
-    return LinePlan(line, grid, sd, sdd, t, sd_max)
+    sd_stop = np.sqrt(np.maximum(np.asarray(stop, dtype=float)[:, 1], 0.0))
+    return LinePlan(line, grid, sd, sdd, t, sd_max, sd_stop)
 
 
 def _infeasible(
