@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InfeasibleTimingError
 from ..trajectory.cycle import CartesianTrajectory
 from ..trajectory.segments import Move, Rest, quintic
 from ..typing import Array
@@ -183,7 +184,11 @@ def uniform_scaling(
     Scaling t by 1/k multiplies the joint velocities by k and the accelerations by k^2,
     so along a fixed path tau(T) = g + (tau(1 s) - g) / T^2 exactly (g the holding torque):
     two inverse dynamics calls a sample, then the bisection is free (the identity is
-    tested against direct calls in tests/timing)."""
+    tested against direct calls in tests/timing).
+
+    Raises:
+        InfeasibleTimingError: the limits do not hold the platform at a sample (no
+            duration is slow enough)."""
     n = positive_int("samples", samples, minimum=3) if samples is not None else None
     n = n if n is not None else UNIFORM_SAMPLES
     tau = timing.torque_limit_N_m
@@ -202,6 +207,14 @@ def uniform_scaling(
         hold = np.array([inv(a, zero, zero) for a in q])
         unit = np.array([inv(a, b, c) for a, b, c in zip(q, dq1, ddq1, strict=True)]) - hold
 
+        if (np.abs(hold) > tau).any():
+            need = float(np.abs(hold).max())
+            raise InfeasibleTimingError(
+                tau.tolist(),
+                line.index,
+                need,
+                f"needs at least {need:.4g} N m to hold the platform (uniform scaling)",
+            )
         hi = _shortest(hold, unit, np.abs(dq1), tau, vel, tol)
         best[line.index] = hi
         peak = max(peak, float((np.abs(hold + unit / hi**2) / tau).max()))
@@ -221,7 +234,8 @@ def _shortest(
 ) -> float:
     """The shortest duration T [s] with |hold + unit / T^2| <= tau and speed / T <= vel
     everywhere, by bisection to a relative ``tol`` (feasibility is monotone in T: the
-    torques move on a straight line towards the holding torque as 1 / T^2 falls)."""
+    torques move on a straight line towards the holding torque as 1 / T^2 falls; the
+    holding torque is within the limits, so a long enough T passes)."""
 
     def ok(duration: float) -> bool:
         torques = bool((np.abs(hold + unit / duration**2) <= tau).all())

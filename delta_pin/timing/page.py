@@ -99,6 +99,27 @@ def _pct(v: float) -> str:
     return f"{v:+.1f} %"
 
 
+def _replay(head: dict[str, Any]) -> str:
+    """The headline on the paper plans replayed through the full model."""
+    most, least = (
+        head["paper_plan_peak_over_limit_percent"],
+        head["paper_plan_least_peak_over_limit_percent"],
+    )
+    own = head["full_plan_peak_over_limit_percent"]
+    span = f"their peak |tau| / limit - 1 runs from {least:+.2f} % to {most:+.2f} %"
+    if most <= 0.05:
+        what = (
+            "the paper's plans stay within the limits: the paper's model overestimates the "
+            "torques along this path, so its plans are too slow rather than too fast"
+        )
+    else:
+        what = f"the paper's plans pass the limits by up to {most:.2f} %"
+    return (
+        f"- Replayed through the full model, {what} ({span}); the full model's own plans "
+        f"pass them by at most {own:.3f} % between the planner's grid points."
+    )
+
+
 def markdown(results: dict[str, Any]) -> str:
     """The page's Markdown, every number from ``results``."""
     spec, head = results["spec"], results["headline"]
@@ -127,15 +148,10 @@ def markdown(results: dict[str, Any]) -> str:
         f"- The full model's plans run the path in {lo:.3f} s to {hi:.3f} s over the grid; "
         f"each is {100 * (1 - u_hi):.0f} to {100 * (1 - u_lo):.0f} % faster than the best "
         "uniform time scaling of the quintic moves within the same limits (bisection).",
-        f"- Planned on the paper's model, the same path takes "
-        f"{head['smallest_time_gained_percent']:.1f} to "
-        f"{head['largest_time_gained_percent']:.1f} % longer: the time the full model gains "
-        "back.",
-        f"- Replayed through the full model, the paper's plans pass the limits by up to "
-        f"{head['paper_plan_peak_over_limit_percent']:.1f} % (the least: "
-        f"{head['paper_plan_least_peak_over_limit_percent']:.1f} %); the full model's own "
-        f"plans by at most {head['full_plan_peak_over_limit_percent']:.2f} % (between grid "
-        "points).",
+        f"- The full model's plans are {head['smallest_time_gained_percent']:.1f} to "
+        f"{head['largest_time_gained_percent']:.1f} % shorter than the paper model's plans of "
+        "the same path and limits: the time the full model gains back.",
+        _replay(head),
         "",
         "## Cycle times and the paper plan on the full model",
         "",
@@ -152,16 +168,34 @@ def markdown(results: dict[str, Any]) -> str:
             continue
         pp = c["paper_plan_on_full_model"]
         w = pp["where"]
+        uni = c["cycle_time_uniform_s"]
+        u_text = "none holds" if uni is None else f"{uni:.4f}"
+        ratio = "" if uni is None else f"{c['full_over_uniform']:.3f}"
         lines.append(
             f"| {c['torque_limit_N_m']:g} | {c['payload_kg']:g} | "
             f"{c['cycle_time_full_s']:.4f} | {c['cycle_time_paper_s']:.4f} | "
-            f"{c['time_gained_percent']:.1f} % | {c['cycle_time_uniform_s']:.4f} | "
-            f"{c['full_over_uniform']:.3f} | {_pct(pp['peak_over_limit_percent'])} | "
+            f"{c['time_gained_percent']:.1f} % | {u_text} | "
+            f"{ratio} | {_pct(pp['peak_over_limit_percent'])} | "
             f"{w['move']} at {100 * w['fraction_of_move']:.0f} %, motor {w['motor']} | "
             f"{100 * pp['samples_over_limit_fraction']:.1f} % |"
         )
     runs = [f"{c}{' (saturated)' if s else ''}" for c, s in spec["runs"]]
     lines += [
+        "",
+        "Gained: (paper - full) / paper. Uniform: the quintic moves (Eqs. 17-18) each scaled to "
+        'its shortest duration within the limits; "none holds": at its 201 samples a move '
+        "the holding torque alone passes a limit (the planner sees its grid points only; the "
+        "full plan's check says by how much, below). Where: the move, the fraction of its "
+        "length and the motor of the paper plan's largest |tau| / limit on the full model.",
+        "",
+        "The full model's plans on the full model, peak |tau| / limit - 1 on the check's grid: "
+        + ", ".join(
+            f"{c['torque_limit_N_m']:g} N m {c['payload_kg']:g} kg "
+            f"{c['full_plan_check']['peak_over_limit_percent']:+.3f} %"
+            for c in cases
+            if "infeasible" not in c
+        )
+        + ".",
         "",
         "## On the full plant",
         "",

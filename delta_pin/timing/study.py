@@ -4,7 +4,7 @@ plan replayed through the full model's inverse dynamics and on the full plant; t
 the full model gains back. The numbers go to ``timing.json``, the page and its figures are
 drawn from it (:mod:`.page`).
 
-    python -m delta_pin.timing.study --out docs/studies [--small]
+    python -m delta_pin.timing.study --out docs/studies [--small] [--page-only]
 """
 
 from __future__ import annotations
@@ -16,6 +16,8 @@ import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from ..errors import InfeasibleTimingError, InvalidParameterError
 from ..files import write_text_atomic
@@ -82,16 +84,19 @@ def _case(spec: dict[str, Any], limit: float, payload: float) -> dict[str, Any]:
         m: [run_timing(t, c, saturate=s).summary() for c, s in spec["runs"]]
         for m, t in plans.items()
     }
-    uni = uniform_scaling(full)
+    try:
+        uni: float | None = uniform_scaling(full).duration_s
+    except InfeasibleTimingError:  # the holding torque passes a limit between grid points
+        uni = None
     return {
         "torque_limit_N_m": limit,
         "payload_kg": payload,
         "cycle_time_full_s": full.duration_s,
         "cycle_time_paper_s": paper.duration_s,
-        "cycle_time_uniform_s": uni.duration_s,
+        "cycle_time_uniform_s": uni,
         "time_gained_s": paper.duration_s - full.duration_s,
         "time_gained_percent": 100.0 * (paper.duration_s - full.duration_s) / paper.duration_s,
-        "full_over_uniform": full.duration_s / uni.duration_s,
+        "full_over_uniform": None if uni is None else full.duration_s / uni,
         "full_plan_check": checks["full"].summary(),
         "paper_plan_on_full_model": {
             **checks["paper"].summary(),
@@ -102,9 +107,15 @@ def _case(spec: dict[str, Any], limit: float, payload: float) -> dict[str, Any]:
     }
 
 
+def _rounded(values: Any, digits: int = 5) -> list[Any]:
+    """``values`` (an array) as nested lists of floats to ``digits`` significant digits."""
+    return np.vectorize(lambda v: float(f"{v:.{digits}g}"))(np.asarray(values)).tolist()  # type: ignore[no-any-return]
+
+
 def _profiles(spec: dict[str, Any]) -> dict[str, Any]:
     """The figure case's path speed and limit curves per move, and its torques (full
-    model) against time, for both plans."""
+    model, every other sample of the check) against time, for both plans; rounded to five
+    significant digits (a figure's data)."""
     limit, payload = spec["figure_case"]
     plans = _plans(spec, limit, payload)
     out: dict[str, Any] = {"torque_limit_N_m": limit, "payload_kg": payload}
@@ -114,18 +125,18 @@ def _profiles(spec: dict[str, Any]) -> dict[str, Any]:
             moves.append(
                 {
                     "name": p.line.name,
-                    "s_m": (offset + p.s_m).tolist(),
-                    "sd_m_per_s": p.sd_m_per_s.tolist(),
-                    "sd_max_m_per_s": p.sd_max_m_per_s.tolist(),
-                    "sd_stop_m_per_s": p.sd_stop_m_per_s.tolist(),
+                    "s_m": _rounded(offset + p.s_m),
+                    "sd_m_per_s": _rounded(p.sd_m_per_s),
+                    "sd_max_m_per_s": _rounded(p.sd_max_m_per_s),
+                    "sd_stop_m_per_s": _rounded(p.sd_stop_m_per_s),
                 }
             )
             offset += p.line.length
         check = verify(tm)
         out[model] = {
             "moves": moves,
-            "t_s": check.t_s.tolist(),
-            "tau_full_N_m": check.tau_N_m.tolist(),
+            "t_s": _rounded(check.t_s[::2]),
+            "tau_full_N_m": _rounded(check.tau_N_m[::2]),
         }
     return out
 
@@ -161,8 +172,8 @@ def run_study(
             max(c["cycle_time_full_s"] for c in feasible),
         ],
         "full_over_uniform_range": [
-            min(c["full_over_uniform"] for c in feasible),
-            max(c["full_over_uniform"] for c in feasible),
+            min(c["full_over_uniform"] for c in feasible if c["full_over_uniform"] is not None),
+            max(c["full_over_uniform"] for c in feasible if c["full_over_uniform"] is not None),
         ],
     }
     return {
@@ -192,19 +203,30 @@ def _own(out: Path) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """``python -m delta_pin.timing.study --out DIR [--small]``: run the study and write
-    ``timing.json``, ``timing.md`` and the figures ``timing_*.png`` into DIR."""
+    """``python -m delta_pin.timing.study --out DIR [--small] [--page-only]``: run the
+    study and write ``timing.json``, ``timing.md`` and the figures ``timing_*.png`` into
+    DIR (``--page-only``: the page and figures again from DIR's ``timing.json``)."""
     from .page import write_page
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("docs/studies"), metavar="DIR")
     parser.add_argument("--small", action="store_true", help="the small sibling")
+    parser.add_argument(
+        "--page-only",
+        action="store_true",
+        help=f"draw the page and figures again from DIR/{JSON_FILE}, running nothing",
+    )
     args = parser.parse_args(argv)
     _own(args.out)
-    results = run_study(SMALL if args.small else STUDY, progress=print)
-    args.out.mkdir(parents=True, exist_ok=True)
-    text = json.dumps(results, indent=1) + "\n"
-    for path in [write_text_atomic(args.out / JSON_FILE, text), *write_page(results, args.out)]:
+    if args.page_only:
+        results = json.loads((args.out / JSON_FILE).read_text(encoding="utf-8"))
+        written = write_page(results, args.out)
+    else:
+        results = run_study(SMALL if args.small else STUDY, progress=print)
+        args.out.mkdir(parents=True, exist_ok=True)
+        text = json.dumps(results, indent=1) + "\n"
+        written = [write_text_atomic(args.out / JSON_FILE, text), *write_page(results, args.out)]
+    for path in written:
         print(f"wrote {path}")
     return 0
 
