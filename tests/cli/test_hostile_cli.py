@@ -44,6 +44,8 @@ HOSTILE_FOR = {
     "--port": ("70000",),
     "--controllers": ("nope",),
     "--x": ("3",),
+    "--torque-limit": ("0.5", "1e-3"),
+    "--grid": ("0",),
 }
 #: Never drawn as hostile for the option: "-6e-1" reads as another option there.
 NOT_HOSTILE = {"--plant-dt": ("-6e-1",)}
@@ -80,9 +82,14 @@ VALID = {
     "--out": ("out",),
     "--html": ("out.html",),
     "result": ("run.npz",),
+    "--torque-limit": ("10", "20"),
+    "--velocity-limit": ("5", "20"),
+    "--grid": ("3",),
+    "--coulomb": ("0", "0.1"),
+    "--cycle": ("tiny.toml",),
 }
 #: The options that take a path, and the sample files they are drawn from.
-PATH_OPTIONS = ("--out", "--trajectory", "--html", "result")
+PATH_OPTIONS = ("--out", "--trajectory", "--html", "result", "--cycle")
 SAMPLES = (
     "tiny.toml", "deep.json", "ragged.json", "rest.toml", "nan.json", "garbage.toml",
     "cycle.csv", "missing.toml", "adir", "afile", "afile/under", "/sys/delta-pin", "run.npz",
@@ -98,6 +105,7 @@ FORCED = {
     "compare-models": [],
     "urdf": [],
     "kinematics": [],
+    "optimize": ["--no-check"],
 }
 EXAMPLES = {
     "kinematics": 60,
@@ -106,6 +114,7 @@ EXAMPLES = {
     "play": 20,
     "urdf": 8,
     "compare-models": 8,
+    "optimize": 15,
 }
 TINY = """start = [0.0, 0.0, -0.62]
 [[segments]]
