@@ -190,3 +190,17 @@ def test_without_toppra_the_error_names_the_extra(monkeypatch: pytest.MonkeyPatc
     with pytest.raises(OptionalDependencyError) as err:
         plan_timing(small_path())
     assert err.value.hint == 'pip install "delta-pin[timing]"'
+
+
+def test_the_default_path_scales_with_the_robot() -> None:
+    import dataclasses
+
+    from delta_pin import DeltaParameters, default_cycle
+
+    paper = DeltaParameters.paper()
+    big = dataclasses.replace(paper, L=1.2 * paper.L, l=1.2 * paper.l)
+    tm = plan_timing("default", params=big, grid=6, torque_limit_N_m=20.0)
+    scaled = default_cycle(big)
+    assert tm.path.segments == scaled.segments  # the scaled default cycle's moves and rests
+    assert tm.cycle.end == scaled.end and tm.params == big
+    assert verify(tm).peak_ratio <= 1.0 + TOLERANCE  # on the bigger robot's own full model
