@@ -103,7 +103,8 @@ def render(title: str, head: list[str], body: list[list[str]], markdown: bool) -
         lines.append("|" + "|".join(":---" if i == 0 else "---:" for i in range(len(head))) + "|")
         lines += [cells(row) for row in body]
         return "\n".join(lines) + "\n"
-    widths = [max(len(h), *(len(row[i]) for row in body)) for i, h in enumerate(head)]
+    # a table may have no rows (a cycle without rests has no rest table's rows)
+    widths = [max([len(h), *(len(row[i]) for row in body)]) for i, h in enumerate(head)]
     fmt = "  ".join(f"{{:<{w}}}" if i == 0 else f"{{:>{w}}}" for i, w in enumerate(widths))
     lines = [title, fmt.format(*head), fmt.format(*("-" * w for w in widths))]
     lines += [fmt.format(*row) for row in body]

@@ -128,3 +128,29 @@ def test_optimize_without_toppra_names_the_extra(
     code, _, err = _cli(["optimize"], capsys)
     assert code == 1 and err.count("\n") == 1
     assert 'pip install "delta-pin[timing]"' in err
+
+
+@pytest.mark.slow
+def test_a_sweeps_cycle_knob_and_reproduce_take_it(
+    timed: tuple[Any, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    tm, path = timed
+    (tmp_path / "timed.toml").write_bytes(path.read_bytes())
+    spec = tmp_path / "spec.toml"
+    spec.write_text(
+        '[sweep]\nname = "timed"\n[base]\nscenario = 2\ncycle = "timed.toml"\n'
+        '[grid]\ncontroller = ["pd", "pd-bsnn"]\nspeed_scale = [1.0, 0.5]\n'
+    )
+    code, _, err = _cli(
+        ["sweep", str(spec), "--out", str(tmp_path / "sw"), "--workers", "1"], capsys
+    )
+    assert code == 0, err
+    rows = [json.loads(line) for line in (tmp_path / "sw" / "rows.jsonl").read_text().splitlines()]
+    assert len(rows) == 4 and all(r["status"] == "ok" and r["engine"] == "batch" for r in rows)
+    times = sorted(r["simulated_s"] for r in rows)
+    assert times[-1] == pytest.approx(2.0 * times[0], rel=1e-2)  # speed_scale 0.5: twice as long
+    # a cycle without rests: reproduce's rest table has no rows (it crashed on that before)
+    argv = ["reproduce", "--quick", "--trajectory", str(path), "--out", str(tmp_path / "r")]
+    code, out, err = _cli([*argv, "--no-progress"], capsys)
+    assert code in (0, 3), err  # 3: the paper's acceptance checks do not fit another cycle
+    assert "internal error" not in err and (tmp_path / "r" / "results.json").exists()
