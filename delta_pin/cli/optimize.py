@@ -102,6 +102,13 @@ def add_optimize(sub: argparse._SubParsersAction[Parser]) -> Runner:
         help="skip the check on the finer grid and the uniform-scaling baseline",
     )
     p.add_argument(
+        "--closed-loop",
+        action="store_true",
+        help="also run the timed cycle on the full plant (computed torque on the full model, "
+        "PD + BSNN; the plant's torque saturation off and on): tracking error, and how often "
+        "and how far the commanded torque passes the limits",
+    )
+    p.add_argument(
         "--out",
         type=path_option,
         default=None,
@@ -138,6 +145,14 @@ def _run_optimize(args: argparse.Namespace) -> int:
     check = None if args.no_check else verify(timing)
     uniform = None if args.no_check else uniform_scaling(timing)
     summary = report(timing, check, uniform)
+    if args.closed_loop:
+        from ..timing.closed_loop import CONTROLLERS, run_timing
+
+        summary["closed_loop"] = [
+            run_timing(timing, name, saturate=sat).summary()
+            for name in CONTROLLERS
+            for sat in (False, True)
+        ]
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -157,6 +172,14 @@ def _run_optimize(args: argparse.Namespace) -> int:
             print(
                 f"best uniform time scaling: moves {u['motion_time_s']:.4f} s; optimal / "
                 f"uniform = {u['motion_time_ratio']:.3f}"
+            )
+        for run in summary.get("closed_loop", []):
+            state = "on" if run["saturated"] else "off"
+            print(
+                f"full plant, {run['controller']}, saturation {state}: RMSE_C "
+                f"{run['rmse_cartesian_cm']:.4f} cm, max {run['max_cartesian_error_cm']:.4f} cm; "
+                f"commanded torque past a limit in {100 * run['over_fraction']:.1f} % of the "
+                f"periods, at most {run['peak_over_percent']:+.1f} %"
             )
     if args.out is not None:
         for path in write_results(args.out, timing, summary):

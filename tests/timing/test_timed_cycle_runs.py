@@ -81,10 +81,18 @@ def test_optimize_writes_a_cycle_and_its_report(
 ) -> None:
     out = tmp_path / "opt"
     argv = ["optimize", "--path", "test", "--torque-limit", "10", "--grid", "8", "--out", str(out)]
-    code, text, err = _cli(argv, capsys)
+    code, text, err = _cli([*argv, "--closed-loop", "--payload-mass", "0"], capsys)
     assert code == 0, err
     assert "optimal / uniform" in text
     report = json.loads((out / "timing.json").read_text())
+    runs = report["closed_loop"]
+    assert [(r["controller"], r["saturated"]) for r in runs] == [
+        ("computed-torque", False),
+        ("computed-torque", True),
+        ("pd-bsnn", False),
+        ("pd-bsnn", True),
+    ]
+    assert all(r["complete"] for r in runs) and runs[0]["rmse_cartesian_cm"] < 0.1
     assert report["check"]["within_tolerance"] is True
     assert report["uniform_scaling"]["motion_time_ratio"] < 1.0
     cycle = load_cycle(out / "cycle.toml")
