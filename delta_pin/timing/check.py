@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InfeasibleTimingError
+from ..errors import InfeasibleTimingError, InvalidParameterError
 from ..trajectory.cycle import CartesianTrajectory
 from ..trajectory.segments import Move, Rest, quintic
 from ..typing import Array
@@ -177,9 +177,9 @@ def uniform_scaling(
 ) -> UniformScaling:
     """The shortest duration of each move of ``timing``'s path as a quintic (Eqs. 17-18,
     the path's own time law), scaled uniformly in time, whose torques on the full model
-    (and speeds) stay within the same limits at ``samples`` points per move (default: the
-    check's, ``REFINE`` per planner interval), found by bisection on the duration to a
-    relative ``tol``.
+    (and speeds) stay within the same limits at ``samples`` points per move (default
+    :data:`UNIFORM_SAMPLES`), found by bisection on the duration to a relative ``tol``
+    (0 < tol < 1).
 
     Scaling t by 1/k multiplies the joint velocities by k and the accelerations by k^2,
     so along a fixed path tau(T) = g + (tau(1 s) - g) / T^2 exactly (g the holding torque):
@@ -189,8 +189,9 @@ def uniform_scaling(
     Raises:
         InfeasibleTimingError: the limits do not hold the platform at a sample (no
             duration is slow enough)."""
-    n = positive_int("samples", samples, minimum=3) if samples is not None else None
-    n = n if n is not None else UNIFORM_SAMPLES
+    n = UNIFORM_SAMPLES if samples is None else positive_int("samples", samples, minimum=3)
+    if not (isinstance(tol, float) and 0.0 < tol < 1.0):
+        raise InvalidParameterError("tol", tol, "a float in (0, 1): the relative tolerance")
     tau = timing.torque_limit_N_m
     vel = timing.velocity_limit_rad_per_s
     best: dict[int, float] = {}
@@ -241,7 +242,7 @@ def _shortest(
         torques = bool((np.abs(hold + unit / duration**2) <= tau).all())
         return torques and (vel is None or bool((speed / duration <= vel).all()))
 
-    lo, hi = 1e-3, 1.0
+    lo, hi = 0.0, 1.0
     while not ok(hi):
         lo, hi = hi, 2.0 * hi
     while hi - lo > tol * hi:

@@ -27,10 +27,13 @@ from ..validation import choice, non_negative, positive_int
 from .models import MODELS, InverseDynamics, inverse_dynamics, motor_limits, urdf_effort
 from .path import Line, geometric_path, lines
 
-__all__ = ["LinePlan", "Timing", "plan_timing", "import_toppra", "DEFAULT_GRID"]
+__all__ = ["LinePlan", "Timing", "plan_timing", "import_toppra", "DEFAULT_GRID", "MAX_GRID"]
 
 #: Grid intervals along each straight move (uniform in path length) when none is given.
 DEFAULT_GRID = 50
+#: The most grid intervals a move (a plan costs about 3 ms of inverse dynamics a grid
+#: point on the full model: 10 000 is half a minute a move).
+MAX_GRID = 10_000
 
 
 def import_toppra() -> Any:
@@ -235,7 +238,7 @@ def plan_timing(
             scenario 2's cube with this mass).
         coulomb_N_m: the motors' Coulomb friction [N m], kept off the limits (toppra's
             friction term: sign(dq) times it).
-        grid: grid intervals per move (>= 2).
+        grid: grid intervals per move (2 to :data:`MAX_GRID`).
         params: the robot (``None``: the paper's). mass_model: the full model's rods.
 
     Raises:
@@ -253,7 +256,7 @@ def plan_timing(
     vel = motor_limits("velocity_limit_rad_per_s", velocity_limit_rad_per_s, None, "rad/s")
     payload = non_negative("payload_kg", payload_kg, "kg")
     friction = non_negative("coulomb_N_m", coulomb_N_m, "N m")
-    n = positive_int("grid", grid, minimum=2)
+    n = positive_int("grid", grid, minimum=2, maximum=MAX_GRID)
     cycle = geometric_path(path, robot)
     dynamics = {
         False: inverse_dynamics(model, robot, mass_model, 0.0),

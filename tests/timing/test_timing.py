@@ -166,6 +166,8 @@ def test_any_limit_is_taken_or_refused_with_a_typed_error(value: Any) -> None:
         ({"model": "exact"}, "model"),
         ({"payload_kg": -1.0}, "payload_kg"),
         ({"grid": 1}, "grid"),
+        ({"grid": 10**9}, "grid"),
+        ({"grid": 2.5}, "grid"),
         ({"velocity_limit_rad_per_s": [1.0, 0.0, 1.0]}, "velocity_limit_rad_per_s"),
         ({"coulomb_N_m": float("nan")}, "coulomb_N_m"),
     ],
