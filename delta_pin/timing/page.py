@@ -234,7 +234,8 @@ def markdown(results: dict[str, Any]) -> str:
         "",
         "![path speed](timing_speed.png)",
         "",
-        "The torques of both plans recomputed by the full model, against the limits:",
+        "The torques of both plans recomputed by the full model, against the limits (motors 2 "
+        "and 3 coincide: the test path lies in chain 1's vertical plane):",
         "",
         "![torques](timing_torques.png)",
         "",
