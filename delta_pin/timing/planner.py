@@ -325,8 +325,8 @@ def _plan_line(
         raise _infeasible(line, path, inv_dyn, tau, f"the planner failed: {exc}") from exc
     if sd is None or feasible is None or not np.isfinite(sd).all():
         raise _infeasible(line, path, inv_dyn, tau, "no timing reaches its end from rest")
-    sd = np.sqrt(np.maximum(np.asarray(sd, dtype=float) ** 2, 0.0))
-    sd[0] = sd[-1] = 0.0
+    sd = np.abs(np.asarray(sd, dtype=float))
+    sd[0] = sd[-1] = 0.0  # from rest to rest (toppra's are ~1e-8 m/s)
     ds = np.diff(grid)
     t = np.concatenate([[0.0], np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))])
     sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
