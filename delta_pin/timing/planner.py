@@ -326,7 +326,7 @@ def _plan_line(
     if sd is None or feasible is None or not np.isfinite(sd).all():
         raise _infeasible(line, path, inv_dyn, tau, "no timing reaches its end from rest")
     sd = np.abs(np.asarray(sd, dtype=float))
-    sd[0] = sd[-1] = 0.0  # from rest to rest (toppra's are ~1e-8 m/s)
+    sd[0] = sd[-1] = 0.0  # from rest to rest, exactly
     ds = np.diff(grid)
     t = np.concatenate([[0.0], np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))])
     sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
