@@ -120,6 +120,54 @@ def _replay(head: dict[str, Any]) -> str:
     )
 
 
+def _default_headline(dp: dict[str, Any] | None) -> list[str]:
+    """The headline on the default cycle's moves: the fastest plan within the torque its
+    own timing needs, against that timing."""
+    if dp is None:
+        return []
+    need = dp["default_timing_peak_torque_N_m"]
+    rows = [r for r in dp["rows"] if "infeasible" not in r and r["torque_limit_N_m"] <= need]
+    if not rows:
+        return []
+    best = max(rows, key=lambda r: r["torque_limit_N_m"])
+    speed_up = dp["default_motion_time_s"] / best["motion_time_full_s"]
+    return [
+        f"- The default cycle's moves, with their own quintic timing, take "
+        f"{dp['default_motion_time_s']:.3g} s and need {need:.3g} N m on the full model; "
+        f"within {best['torque_limit_N_m']:g} N m the time-optimal timing runs them in "
+        f"{best['motion_time_full_s']:.3f} s ({speed_up:.1f} times as fast, rests and "
+        "payload schedule kept)."
+    ]
+
+
+def _default_section(dp: dict[str, Any] | None) -> list[str]:
+    """The default cycle's moves planned on both models (when the results have them)."""
+    if dp is None:
+        return []
+    out = [
+        "",
+        "## The default cycle's moves",
+        "",
+        f"The default cycle's seven moves with its rests ({dp['default_rests_s']:g} s) and "
+        f"payload schedule ({dp['payload_kg']:g} kg from pick to place) kept, planned at the "
+        f"planner's default grid: the default timing's moves take "
+        f"{dp['default_motion_time_s']:.3g} s and need {dp['default_timing_peak_torque_N_m']:.3g} "
+        "N m at their peak on the full model.",
+        "",
+        "| limit [N m] | moves, full [s] | moves, paper [s] | paper plan: peak over limit |",
+        "|---|---|---|---|",
+    ]
+    for r in dp["rows"]:
+        if "infeasible" in r:
+            out.append(f"| {r['torque_limit_N_m']:g} | infeasible: the motors cannot hold | | |")
+            continue
+        out.append(
+            f"| {r['torque_limit_N_m']:g} | {r['motion_time_full_s']:.4f} | "
+            f"{r['motion_time_paper_s']:.4f} | {_pct(r['paper_plan_peak_over_limit_percent'])} |"
+        )
+    return out
+
+
 def markdown(results: dict[str, Any]) -> str:
     """The page's Markdown, every number from ``results``."""
     spec, head = results["spec"], results["headline"]
@@ -152,6 +200,7 @@ def markdown(results: dict[str, Any]) -> str:
         f"{head['largest_time_gained_percent']:.1f} % shorter than the paper model's plans of "
         "the same path and limits: the time the full model gains back.",
         _replay(head),
+        *_default_headline(results.get("default_path")),
         "",
         "## Cycle times and the paper plan on the full model",
         "",
@@ -218,6 +267,7 @@ def markdown(results: dict[str, Any]) -> str:
                 f"{_pct(f['peak_over_percent'])} | {p['rmse_cartesian_cm']:.4f} | "
                 f"{100 * p['over_fraction']:.0f} % | {_pct(p['peak_over_percent'])} |"
             )
+    lines += _default_section(results.get("default_path"))
     prof = results["profiles"]
     lines += [
         "",

@@ -33,11 +33,12 @@ __all__ = ["STUDY", "SMALL", "run_study", "main", "JSON_FILE", "MARK"]
 #: the case whose profiles the figures draw (limit [N m], payload [kg]).
 STUDY: dict[str, Any] = {
     "path": "test",
-    "torque_limits_N_m": [6.0, 8.0, 12.0, 20.0, 35.0, 50.0],
+    "torque_limits_N_m": [4.0, 5.0, 6.0, 8.0, 12.0, 20.0, 35.0, 50.0],
     "payloads_kg": [0.0, 1.0, 2.0],
     "grid": 40,
     "runs": [["computed-torque", False], ["computed-torque", True], ["pd-bsnn", False]],
     "figure_case": [12.0, 1.0],
+    "default_path": {"payload_kg": 1.0, "torque_limits_N_m": [4.0, 5.0, 6.0, 8.0, 12.0, 50.0]},
 }
 #: The small sibling a test runs (same code, a corner of the grid).
 SMALL: dict[str, Any] = {
@@ -47,6 +48,7 @@ SMALL: dict[str, Any] = {
     "grid": 10,
     "runs": [["computed-torque", False]],
     "figure_case": [8.0, 2.0],
+    "default_path": {"payload_kg": 1.0, "torque_limits_N_m": [8.0]},
 }
 #: The study's results file, and the mark that says this package wrote it.
 JSON_FILE = "timing.json"
@@ -110,6 +112,51 @@ def _case(spec: dict[str, Any], limit: float, payload: float) -> dict[str, Any]:
 def _rounded(values: Any, digits: int = 5) -> list[Any]:
     """``values`` (an array) as nested lists of floats to ``digits`` significant digits."""
     return np.vectorize(lambda v: float(f"{v:.{digits}g}"))(np.asarray(values)).tolist()  # type: ignore[no-any-return]
+
+
+def _default_path(spec: dict[str, Any]) -> dict[str, Any]:
+    """The default cycle's moves (its rests and payload schedule kept) planned on both
+    models: the time of its moves [s] against the default timing's, the full model's peak
+    torque of the default timing [N m], and the paper plans on the full model."""
+    from ..trajectory.cycle import default_cycle
+    from .models import inverse_dynamics
+
+    conf = spec["default_path"]
+    payload = float(conf["payload_kg"])
+    cycle = default_cycle()
+    dyn = {flag: inverse_dynamics("full", payload_kg=payload * flag) for flag in (False, True)}
+    peak = 0.0
+    for seg in cycle.moves:  # the default timing's torques, 100 instants a move
+        t = seg.t_start + (np.arange(100) + 0.5) / 100 * seg.duration
+        for q, dq, ddq in zip(*cycle.joint_reference(t), strict=True):
+            peak = max(peak, float(np.abs(dyn[seg.payload](q, dq, ddq)).max()))
+    rows = []
+    for limit in conf["torque_limits_N_m"]:
+        row: dict[str, Any] = {"torque_limit_N_m": float(limit)}
+        try:
+            plans = {
+                m: plan_timing("default", model=m, torque_limit_N_m=limit, payload_kg=payload)
+                for m in ("full", "paper")
+            }
+        except InfeasibleTimingError as exc:
+            rows.append({**row, "infeasible": str(exc)})
+            continue
+        replay = verify(plans["paper"])
+        rows.append(
+            {
+                **row,
+                "motion_time_full_s": plans["full"].motion_s,
+                "motion_time_paper_s": plans["paper"].motion_s,
+                "paper_plan_peak_over_limit_percent": replay.peak_over_percent,
+            }
+        )
+    return {
+        "payload_kg": payload,
+        "default_motion_time_s": sum(seg.duration for seg in cycle.moves),
+        "default_rests_s": sum(seg.duration for seg in cycle.rests),
+        "default_timing_peak_torque_N_m": peak,
+        "rows": rows,
+    }
 
 
 def _profiles(spec: dict[str, Any]) -> dict[str, Any]:
@@ -182,6 +229,7 @@ def run_study(
         "headline": headline,
         "cases": cases,
         "profiles": _profiles(spec),
+        "default_path": _default_path(spec),
         "wall_time_s": time.perf_counter() - start,
         **provenance(("toppra",)),
     }

@@ -37,6 +37,12 @@ def test_the_small_sibling_writes_its_page_from_its_json(tmp_path: Path) -> None
             assert c["cycle_time_full_s"] <= c["cycle_time_paper_s"] * (1.0 + 1e-3)
         for run in c["closed_loop"]["full"] + c["closed_loop"]["paper"]:
             assert run["complete"]
+    default = data["default_path"]
+    assert default["default_motion_time_s"] == pytest.approx(3.3)  # the default cycle's moves
+    for row in default["rows"]:
+        assert row["motion_time_full_s"] < default["default_motion_time_s"]  # 8 N m > its peak
+        if row["paper_plan_peak_over_limit_percent"] <= 0.0:
+            assert row["motion_time_full_s"] <= row["motion_time_paper_s"] * (1.0 + 1e-3)
 
 
 def test_a_timing_json_the_study_did_not_write_is_kept(tmp_path: Path) -> None:
