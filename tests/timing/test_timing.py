@@ -13,7 +13,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from delta_pin.errors import InfeasibleTimingError, InvalidParameterError, OptionalDependencyError
+from delta_pin.errors import (
+    CycleFormatError,
+    InfeasibleTimingError,
+    InvalidParameterError,
+    OptionalDependencyError,
+)
 from delta_pin.timing import (
     REFINE,
     inverse_dynamics,
@@ -206,3 +211,47 @@ def test_the_default_path_scales_with_the_robot() -> None:
     assert tm.path.segments == scaled.segments  # the scaled default cycle's moves and rests
     assert tm.cycle.end == scaled.end and tm.params == big
     assert verify(tm).peak_ratio <= 1.0 + TOLERANCE  # on the bigger robot's own full model
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    st.one_of(
+        st.text(max_size=12),
+        st.integers(),
+        st.none(),
+        st.lists(st.floats(), max_size=3),
+        st.sampled_from(["defaults", "TEST", "cycle.csv", "x.toml", "/no/such.json"]),
+    )
+)
+def test_any_path_is_taken_or_refused_with_a_typed_error(value: Any) -> None:
+    from delta_pin.errors import DeltaError
+    from delta_pin.timing import PATHS, geometric_path
+
+    try:
+        cycle = geometric_path(value)
+    except DeltaError as exc:
+        assert isinstance(exc, (InvalidParameterError, CycleFormatError))
+    else:
+        assert value in PATHS and isinstance(cycle, CartesianTrajectory)
+
+
+@pytest.mark.slow
+@settings(max_examples=8, deadline=None)
+@given(
+    st.tuples(*(st.floats(-0.12, 0.12) for _ in range(2)), st.floats(-0.72, -0.6)),
+    st.tuples(*(st.floats(-0.12, 0.12) for _ in range(2)), st.floats(-0.72, -0.6)),
+    st.floats(6.0, 30.0),
+    st.booleans(),
+)
+def test_any_line_in_the_workspace_is_timed_within_the_limits(
+    a: tuple[float, float, float], b: tuple[float, float, float], limit: float, load: bool
+) -> None:
+    from hypothesis import assume
+
+    assume(float(np.linalg.norm(np.subtract(a, b))) > 0.01)
+    path = CartesianTrajectory(a, [Move(b, 0.5, load, "go"), Rest(0.1)])
+    tm = plan_timing(path, torque_limit_N_m=limit, grid=16, payload_kg=1.0)
+    check = verify(tm)
+    assert check.peak_ratio <= 1.0 + TOLERANCE
+    assert check.active_fraction() >= 0.8  # one interval in 16 holds the switch
+    assert tm.motion_s < uniform_scaling(tm, samples=41).motion_s
