@@ -2,20 +2,25 @@
 samples, on both models, and the cost split between the torque constraint (our inverse
 dynamics, three calls a grid point) and toppra's own passes.
 
-Run: python benchmarks/bench_timing.py [--grids 10 20 40 80 160] [--repeat 2]
+Run: PYTHONPATH=. python benchmarks/bench_timing.py [--grids 10 20 40 80 160] [--repeat 2]
+    [--json PATH]
 Prints, per model and grid (intervals a move), the grid samples of the test path (six
 moves), the best wall time [s] of a plan, the time per sample [ms] and the local scaling
 exponent d log(time) / d log(samples) (1: linear); the cost of one inverse dynamics call
 of each model; then toppra's two discretisations of the torque constraint (Interpolation,
 the planner's, and Collocation): cycle time and the full model's torques past the limits
-on the 10x finer grid. The machine is noisy: compare within one run.
+on the 10x finer grid. The machine is noisy: compare within one run. ``--json PATH`` also
+writes the figures (docs/results/bench_timing.json is the file the timing page's tables are
+written from by scripts/tables.py).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -53,10 +58,12 @@ def call_cost(model: str, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray, repeat
     return best(calls, repeat) / (3 * len(q))
 
 
-def schemes(grids: list[int]) -> None:
+def schemes(grids: list[int]) -> list[dict]:
     """toppra's two discretisations of the torque constraint: the plan's cycle time and its
     torques recomputed by the full model on the 10x finer grid (12 N m, 1 kg)."""
     import toppra.constraint as tc
+
+    out = []
 
     ours = tc.JointTorqueConstraint
     print(f"{'scheme':14s} {'grid':>5s} {'cycle [s]':>10s} {'peak over [%]':>14s} {'over [%]':>9s}")
@@ -73,15 +80,28 @@ def schemes(grids: list[int]) -> None:
                     f"{scheme:14s} {grid:5d} {tm.duration_s:10.5f} {c.peak_over_percent:14.4f} "
                     f"{100 * c.over_fraction():9.2f}"
                 )
+                out.append(
+                    {
+                        "scheme": scheme,
+                        "grid_intervals_per_move": grid,
+                        "cycle_s": tm.duration_s,
+                        "peak_over_limit_percent": c.peak_over_percent,
+                        "samples_over_limit_fraction": c.over_fraction(),
+                    }
+                )
     finally:
         tc.JointTorqueConstraint = ours
+    return out
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--grids", type=int, nargs="+", default=[10, 20, 40, 80, 160])
     parser.add_argument("--repeat", type=int, default=2)
+    parser.add_argument("--json", type=Path, metavar="PATH", help="write the figures here too")
     args = parser.parse_args()
+    plans: dict[str, list[dict]] = {"full": [], "paper": []}
+    calls: dict[str, dict] = {}
     first = plan_timing("test", grid=4)  # loads the model once, not timed
     head = ("model", "grid", "samples", "plan [s]", "ms/sample", "exponent")
     print("{:6s} {:>5s} {:>8s} {:>9s} {:>10s} {:>9s}".format(*head))
@@ -94,6 +114,9 @@ def main() -> None:
             per = 1e3 * wall / samples
             print(f"{model:6s} {grid:5d} {samples:8d} {wall:9.3f} {per:10.3f} {slope:9.2f}")
             prev = (samples, wall)
+            plans[model].append(
+                {"grid_intervals_per_move": grid, "samples_per_plan": samples, "plan_s": wall}
+            )
     line = lines(first.path)[1]
     path = LinePath(line, first.params)
     s = np.linspace(0.0, line.length, args.grids[-1] + 1)
@@ -103,7 +126,28 @@ def main() -> None:
             f"{model} inverse dynamics: {1e6 * per:.1f} us a call, "
             f"{3e3 * per:.3f} ms a grid point (3 calls)"
         )
-    schemes([20, 50])
+        calls[model] = {"call_us": 1e6 * per, "calls_per_grid_point": 3}
+    scheme_rows = schemes([20, 50])
+    if args.json:
+        sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
+        from results_file import write_results
+
+        write_results(
+            args.json,
+            {
+                "path": "test",
+                "plan_torque_limit_N_m": 10.0,
+                "plan_payload_kg": 0.0,
+                "repeat_calls": args.repeat,
+                "plans_best_wall": plans,
+                "inverse_dynamics": calls,
+                "inverse_dynamics_payload_kg": 1.0,
+                "schemes_torque_limit_N_m": 12.0,
+                "schemes_payload_kg": 1.0,
+                "schemes": scheme_rows,
+            },
+            extra=("toppra",),
+        )
 
 
 if __name__ == "__main__":

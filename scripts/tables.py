@@ -472,6 +472,94 @@ def study_scenario2() -> str:
     return _table(header, rows)
 
 
+def _span(values: Iterable[float], fmt: str, unit: str = "") -> str:
+    """ "a to b" (with the unit after b), or one value when they agree at that format."""
+    v = sorted(values)
+    a, b = format(v[0], fmt), format(v[-1], fmt)
+    return f"{a}{unit}" if a == b else f"{a} to {b}{unit}"
+
+
+def study_timing() -> str:
+    """Study 5's headline findings, from docs/studies/timing.json
+    (``python -m delta_pin.timing.study --out docs/studies``)."""
+    data = _json(STUDIES / "timing.json")
+    spec, head, dp = data["spec"], data["headline"], data["default_path"]
+    cases = [c for c in data["cases"] if "infeasible" not in c]
+    infeasible = [c for c in data["cases"] if "infeasible" in c]
+    lo, hi = head["cycle_time_range_full_s"]
+    ratio = [c["full_over_uniform"] for c in cases if c["full_over_uniform"] is not None]
+    by_payload = {}
+    for c in cases:
+        by_payload.setdefault(c["payload_kg"], []).append(c["time_gained_percent"])
+    gained = "; ".join(
+        f"{_span(v, '.1f', ' %')} at {m:g} kg" for m, v in sorted(by_payload.items())
+    )
+    lines = [
+        f"- **Time-optimal against uniform scaling.** Over the {len(cases)} feasible cases "
+        f"(limits {_span(spec['torque_limits_N_m'], 'g')} N m, payloads "
+        f"{_span(spec['payloads_kg'], 'g')} kg, {spec['grid']} grid intervals a move) the full "
+        f"model's plans run the test path in {lo:.3f} s to {hi:.3f} s, "
+        f"{_span([100 * (1 - r) for r in ratio], '.0f', ' %')} faster than the best uniform "
+        "time scaling of its quintic moves within the same limits.",
+        "- **The price of the simplified model.** The full model's plans are "
+        + _span(
+            [head["smallest_time_gained_percent"], head["largest_time_gained_percent"]],
+            ".1f",
+            " %",
+        )
+        + f" shorter than the paper model's plans of the same path and limits ({gained}).",
+        "- **Safe but slow.** Replayed through the full model on the ten-times-finer grid, the "
+        "paper model's plans peak at "
+        f"{head['paper_plan_least_peak_over_limit_percent']:+.2f} % to "
+        f"{head['paper_plan_peak_over_limit_percent']:+.3f} % of the limits (the paper's model "
+        "overestimates the torques along this path); the full model's own plans pass them by "
+        f"at most {head['full_plan_peak_over_limit_percent']:.4f} % between the planner's grid "
+        "points.",
+    ]
+    if infeasible:
+        names = ", ".join(f"{c['torque_limit_N_m']:g}" for c in infeasible) + " N m"
+        masses = sorted({c["payload_kg"] for c in infeasible})
+        lines.append(
+            f"- **Infeasible:** {names} with {', '.join(f'{m:g}' for m in masses)} kg (the "
+            "motors cannot hold the platform somewhere on the path)."
+        )
+    quick = [r for r in dp["rows"] if r["motion_time_full_s"] < dp["default_motion_time_s"]]
+    if quick:
+        r = min(quick, key=lambda r: r["torque_limit_N_m"])
+        lines.append(
+            f"- **The default cycle's moves** ({dp['payload_kg']:g} kg from pick to place, rests "
+            f"kept) take {dp['default_motion_time_s']:.1f} s with their quintic timing and need "
+            f"{dp['default_timing_peak_torque_N_m']:.2f} N m on the full model; within "
+            f"{r['torque_limit_N_m']:g} N m the time-optimal timing runs them in "
+            f"{r['motion_time_full_s']:.3f} s "
+            f"({dp['default_motion_time_s'] / r['motion_time_full_s']:.1f} times as fast)."
+        )
+    over: dict[tuple[str, str], list[float]] = {}
+    for c in cases:
+        for plan, runs in c["closed_loop"].items():
+            for run in runs:
+                if not run["saturated"]:
+                    key = (run["controller"], plan)
+                    over.setdefault(key, []).append(100 * run["over_fraction"])
+    controllers = sorted({k[0] for k in over})
+    if controllers:
+        shares = "; ".join(
+            f"`{name}` {_span(over[(name, 'full')], '.0f', ' %')} on the full model's plans, "
+            f"{_span(over[(name, 'paper')], '.0f', ' %')} on the paper model's"
+            for name in controllers
+        )
+        lines.append(
+            "- **No margin left for feedback.** On the full plant (its torque saturation off), "
+            f"the share of control periods whose commanded torque passes a limit: {shares}."
+        )
+    lines.append(
+        f"\nWritten from `docs/studies/timing.json` "
+        f"(`python -m delta_pin.timing.study --out docs/studies`, {data['wall_time_s']:.0f} s of "
+        f"wall time; toppra {data['versions'].get('toppra', '?')}).\n"
+    )
+    return "\n".join(lines) + "\n"
+
+
 # --- benchmark results files --------------------------------------------------------
 
 
@@ -574,6 +662,69 @@ def sweep_throughput() -> str:
         _table(header, rows)
         + f"\n{data['cases']} cases of {data['robot_time_s']:g} s of robot time on the "
         f"{data['engine']} engine; the four runs gave {same} rows.\n" + _made_by("bench_sweep")
+    )
+
+
+def timing_cost() -> str:
+    """``bench_timing.py --json``: a plan's wall time against the grid samples, both models,
+    and the cost of one inverse dynamics call."""
+    import math
+
+    data = _json(RESULTS / "bench_timing.json")
+    rows = []
+    for model, plans in data["plans_best_wall"].items():
+        prev = None
+        for p in plans:
+            n, t = p["samples_per_plan"], p["plan_s"]
+            slope = "" if prev is None else f"{math.log(t / prev[1]) / math.log(n / prev[0]):.2f}"
+            rows.append(
+                [model, p["grid_intervals_per_move"], n, f"{t:.3f}", f"{1e3 * t / n:.3f}", slope]
+            )
+            prev = (n, t)
+    header = ["model", "grid", "samples", "plan [s]", "ms / sample", "local exponent"]
+    calls = data["inverse_dynamics"]
+    per_point = "; ".join(
+        f"{m}: {c['call_us']:.1f} us a call, {c['calls_per_grid_point'] * c['call_us'] / 1e3:.3f} "
+        "ms a grid point"
+        for m, c in calls.items()
+    )
+    fits = []
+    for model, plans in data["plans_best_wall"].items():
+        a, b = plans[0], plans[-1]
+        k = math.log(b["plan_s"] / a["plan_s"]) / math.log(
+            b["samples_per_plan"] / a["samples_per_plan"]
+        )
+        fits.append(
+            f"{model}: {b['plan_s'] / a['plan_s']:.1f}x the time for "
+            f"{b['samples_per_plan'] / a['samples_per_plan']:.1f}x the samples (exponent {k:.2f})"
+        )
+    return (
+        _table(header, rows)
+        + f"\nThe {data['path']} path at {data['plan_torque_limit_N_m']:g} N m and "
+        f"{data['plan_payload_kg']:g} kg, best of {data['repeat_calls']}; from the first grid to "
+        f"the last, {'; '.join(fits)}. Inverse dynamics ({data['inverse_dynamics_payload_kg']:g} "
+        f"kg): {per_point}.\n" + _made_by("bench_timing")
+    )
+
+
+def timing_schemes() -> str:
+    """``bench_timing.py --json``: toppra's two discretisations of the torque constraint."""
+    data = _json(RESULTS / "bench_timing.json")
+    rows = [
+        [
+            r["scheme"],
+            r["grid_intervals_per_move"],
+            f"{r['cycle_s']:.5f}",
+            f"{r['peak_over_limit_percent']:.4f}",
+            f"{100 * r['samples_over_limit_fraction']:.2f}",
+        ]
+        for r in data["schemes"]
+    ]
+    header = ["scheme", "grid", "cycle [s]", "peak over the limit [%]", "samples over [%]"]
+    return (
+        _table(header, rows) + f"\nThe test path at {data['schemes_torque_limit_N_m']:g} N m and "
+        f"{data['schemes_payload_kg']:g} kg; the torques recomputed by the full model on the "
+        "ten-times-finer grid.\n" + _made_by("bench_timing")
     )
 
 
@@ -845,6 +996,9 @@ TABLES: dict[str, Callable[[], str]] = {
     "study-speed": study_speed,
     "study-robustness": study_robustness,
     "study-scenario2": study_scenario2,
+    "study-timing": study_timing,
+    "timing-cost": timing_cost,
+    "timing-schemes": timing_schemes,
 }
 
 

@@ -131,6 +131,7 @@ RESULTS_FILES = {
     "bench_kinematics": ["kinematics_cost"],
     "bench_plant": ["plant_cost"],
     "bench_sweep": ["sweep_throughput"],
+    "bench_timing": ["timing_cost", "timing_schemes"],
     "agreements": [
         "inverse_dynamics_checks",
         "mjcf_cross_checks",

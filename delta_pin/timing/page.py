@@ -292,7 +292,7 @@ def markdown(results: dict[str, Any]) -> str:
         "![cycle times](timing_cycle_times.png)",
         "",
         f"delta-pin {results['versions'].get('delta-pin', '?')}, toppra "
-        f"{results['versions'].get('toppra', '?')}, commit {results.get('commit')}.",
+        f"{results['versions'].get('toppra', '?')} (the source commit is in `timing.json`).",
         "",
     ]
     return "\n".join(lines)
