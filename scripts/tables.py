@@ -509,9 +509,9 @@ def study_timing() -> str:
         )
         + f" shorter than the paper model's plans of the same path and limits ({gained}).",
         "- **Safe but slow.** Replayed through the full model on the ten-times-finer grid, the "
-        "paper model's plans peak at "
+        "paper model's plans have a peak |tau| / limit - 1 of "
         f"{head['paper_plan_least_peak_over_limit_percent']:+.2f} % to "
-        f"{head['paper_plan_peak_over_limit_percent']:+.3f} % of the limits (the paper's model "
+        f"{head['paper_plan_peak_over_limit_percent']:+.3f} % (the paper's model "
         "overestimates the torques along this path); the full model's own plans pass them by "
         f"at most {head['full_plan_peak_over_limit_percent']:.4f} % between the planner's grid "
         "points.",
