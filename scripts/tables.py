@@ -499,7 +499,7 @@ def study_timing() -> str:
         f"(limits {_span(spec['torque_limits_N_m'], 'g')} N m, payloads "
         f"{_span(spec['payloads_kg'], 'g')} kg, {spec['grid']} grid intervals a move) the full "
         f"model's plans run the test path in {lo:.3f} s to {hi:.3f} s, "
-        f"{_span([100 * (1 - r) for r in ratio], '.0f', ' %')} faster than the best uniform "
+        f"{_span([100 * (1 - r) for r in ratio], '.0f', ' %')} shorter than the best uniform "
         "time scaling of its quintic moves within the same limits.",
         "- **The price of the simplified model.** The full model's plans are "
         + _span(
@@ -512,9 +512,9 @@ def study_timing() -> str:
         "paper model's plans have a peak |tau| / limit - 1 of "
         f"{head['paper_plan_least_peak_over_limit_percent']:+.2f} % to "
         f"{head['paper_plan_peak_over_limit_percent']:+.3f} % (the paper's model "
-        "overestimates the torques along this path); the full model's own plans pass them by "
-        f"at most {head['full_plan_peak_over_limit_percent']:.4f} % between the planner's grid "
-        "points.",
+        "overestimates the torques along this path); the full model's own plans pass the "
+        f"limits by at most {head['full_plan_peak_over_limit_percent']:.4f} % between the "
+        "planner's grid points.",
     ]
     if infeasible:
         names = ", ".join(f"{c['torque_limit_N_m']:g}" for c in infeasible) + " N m"
