@@ -250,8 +250,11 @@ def test_any_line_in_the_workspace_is_timed_within_the_limits(
 
     assume(float(np.linalg.norm(np.subtract(a, b))) > 0.01)
     path = CartesianTrajectory(a, [Move(b, 0.5, load, "go"), Rest(0.1)])
-    tm = plan_timing(path, torque_limit_N_m=limit, grid=16, payload_kg=1.0)
+    tm = plan_timing(path, torque_limit_N_m=limit, grid=32, payload_kg=1.0)
     check = verify(tm)
     assert check.peak_ratio <= 1.0 + TOLERANCE
-    assert check.active_fraction() >= 0.8  # one interval in 16 holds the switch
+    # each switch of the active limit (from one motor's torque to another's, or accelerating
+    # to braking) leaves one grid interval whose finer samples are inside: up to four a
+    # move, 1 - 4 / 32 (at grid 16 a short move gave 0.744: hypothesis found it)
+    assert check.active_fraction() >= 0.85
     assert tm.motion_s < uniform_scaling(tm, samples=41).motion_s
