@@ -10,7 +10,14 @@ targets are stated in.
 The cases differ (payload 0.5 to 1.5 kg, the BSNN's input scale 80 to 120), so the batch
 cannot share work between them. ``--duration`` s of the default cycle each (default 2).
 
-Run: python benchmarks/bench_batch.py [--n 1,10,100,1000] [--duration 2] [--threads 2]
+N = 1 is measured twice: the first case of its cycle (its reference sampled: what one case
+costs) and a second case of the same cycle (the reference from the process's store, as
+every case after the first of a sweep). The sweeps record nothing per step: the rates
+without recording (metrics accumulated in the loop) are printed beside the recorded ones.
+
+Run: python benchmarks/bench_batch.py [--n 1,10,100,1000,10000] [--duration 2] [--threads 2]
+[--json PATH] (docs/results/bench_batch.json is the file the sweeps page's table is written
+from, by scripts/tables.py)
 """
 
 from __future__ import annotations
@@ -46,13 +53,15 @@ def configs(n: int, duration: float) -> list:
     ]
 
 
-def batch_rate(n: int, duration: float) -> float:
-    """Robot-s per wall-s of N cases on the batch (its Python preparation included)."""
+def batch_rate(n: int, duration: float, record: bool = True, shift: int = 0) -> float:
+    """Robot-s per wall-s of N cases on the batch (its Python preparation included); with
+    ``record`` every signal kept, else the metrics accumulated in the loop; ``shift``: the
+    cases' payloads and input scales from that index on (new cases, the same cycle)."""
     from delta_pin.batch.engine import run_batch
 
-    cfgs = configs(n, duration)
+    cfgs = configs(n + shift, duration)[shift:]
     t0 = time.perf_counter()
-    outs = run_batch(cfgs)
+    outs = run_batch(cfgs, record=record)
     wall = time.perf_counter() - t0
     bad = [o.error for o in outs if o.error is not None]
     if bad:
@@ -147,18 +156,20 @@ def compile_time() -> float:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--n", default="1,10,100,1000", help="batch sizes (comma-separated)")
+    ap.add_argument("--n", default="1,10,100,1000,10000", help="batch sizes (comma-separated)")
     ap.add_argument("--duration", type=float, default=2.0, help="robot time of a case [s]")
     ap.add_argument("--threads", type=int, default=os.cpu_count() or 1, help="threads")
     ap.add_argument("--no-compile", action="store_true", help="skip the first-use compile")
     ap.add_argument("--memory-n", type=int, default=100000, help="largest N of the memory run")
+    ap.add_argument("--json", type=Path, metavar="PATH", help="write the figures here too")
     args = ap.parse_args()
     import numba
 
     numba.set_num_threads(min(args.threads, numba.config.NUMBA_NUM_THREADS))
     from delta_pin.batch.engine import run_batch
 
-    run_batch(configs(1, 0.01))  # loads the compiled kernels (from the disk cache)
+    run_batch(configs(1, 0.01))  # loads the compiled kernels (from the disk cache),
+    run_batch(configs(1, 0.01), record=False)  # both kinds of call
     single, floor = single_rate(args.duration)
     mj = mujoco_rate(args.duration, args.threads)
     print(f"threads: {numba.get_num_threads()}; robot time per case {args.duration:g} s")
@@ -166,17 +177,52 @@ def main() -> None:
     print(f"its bare constraintDynamics floor:          {floor:9.2f} robot-s per wall-s")
     if mj is not None:
         print(f"MuJoCo rollout, open loop, N = 100:         {mj:9.2f} robot-s per wall-s")
-    print("N      batch robot-s/wall-s   x single   x MuJoCo   peak memory per case (N <= 100)")
-    for n in (int(x) for x in args.n.split(",")):
-        rate = batch_rate(n, args.duration)
+    print("N      batch robot-s/wall-s   x single   x MuJoCo   not recorded   peak memory per case")
+    rows = []
+    sizes = [int(x) for x in args.n.split(",")]
+    for n in sizes:
+        # every signal of N > 1000 cases recorded would not fit (about 0.5 MB a case)
+        rate = batch_rate(n, args.duration) if n <= 1000 else None
+        bare = batch_rate(n, args.duration, record=False, shift=n)
         mem = batch_memory(min(n, 100), args.duration)
-        vs_mj = f"{rate / mj:8.1f}" if mj else "     n/a"
-        print(f"{n:<6d} {rate:18.1f}   {rate / single:8.1f}   {vs_mj}   {mem / 1e3:10.1f} kB")
+        shown = rate if rate is not None else bare
+        vs_mj = f"{shown / mj:8.1f}" if mj else "     n/a"
+        print(f"{n:<6d} {rate or float('nan'):18.1f}   {shown / single:8.1f}   {vs_mj}   "
+              f"{bare:12.1f}   {mem / 1e3:10.1f} kB")  # fmt: skip
+        rows.append({"n_cases": n,
+                     "recorded_robot_s_per_s": None if rate is None else round(rate, 2),
+                     "not_recorded_robot_s_per_s": round(bare, 2),
+                     "recorded_peak_memory_per_case_kB_n_le_100": round(mem / 1e3, 2)})  # fmt: skip
+    again = None
+    if 1 in sizes:  # a second case of the same cycle: its reference from the store
+        again = batch_rate(1, args.duration, shift=7)
+        print(f"N = 1, a second case of the same cycle: {again:.1f} robot-s per wall-s "
+              f"({again / single:.1f} x single)")  # fmt: skip
     print("memory per case without recording (metrics accumulated in the loop, all read):")
+    memory = []
     for n, dur in ((1000, args.duration), (10000, 0.2), (int(args.memory_n), 0.2)):
-        print(f"  N = {n:<7d} {dur:4g} s each: {batch_memory(n, dur, record=False) / 1e3:8.2f} kB")
+        kb = batch_memory(n, dur, record=False) / 1e3
+        print(f"  N = {n:<7d} {dur:4g} s each: {kb:8.2f} kB")
+        memory.append({"n_cases": n, "duration_s": dur, "kB_per_case": round(kb, 3)})
+    compile_s = None
     if not args.no_compile:
-        print(f"first-use compile (fresh process, empty cache): {compile_time():.1f} s")
+        compile_s = compile_time()
+        print(f"first-use compile (fresh process, empty cache): {compile_s:.1f} s")
+    if args.json:
+        sys.path.insert(0, str(ROOT / "scripts"))
+        from results_file import write_results
+
+        write_results(args.json, {
+            "threads": numba.get_num_threads(),
+            "case_duration_s": args.duration,
+            "single_case_loop_robot_s_per_s": round(single, 3),
+            "constraint_dynamics_floor_robot_s_per_s": round(floor, 3),
+            "mujoco_rollout_robot_s_per_s": None if mj is None else round(mj, 3),
+            "batch": rows,
+            "n1_second_case_robot_s_per_s": None if again is None else round(again, 2),
+            "memory_not_recorded": memory,
+            "first_use_compile_s": None if compile_s is None else round(compile_s, 1),
+        })  # fmt: skip
 
 
 if __name__ == "__main__":

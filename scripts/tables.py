@@ -629,6 +629,54 @@ def plant_cost() -> str:
     return _table(["quantity", "one run"], rows) + _made_by("bench_plant")
 
 
+def batch_throughput() -> str:
+    """``bench_batch.py --json``: robot-seconds per wall second of N cases at once, against
+    the single-case loop and MuJoCo's rollout in the same run; memory and first compile."""
+    data = _json(RESULTS / "bench_batch.json")
+    single, mj = data["single_case_loop_robot_s_per_s"], data["mujoco_rollout_robot_s_per_s"]
+    rows = data["batch"]
+
+    def cells(key: str, scale: float | None = None) -> list[str]:
+        """Each N's figure (a ratio to ``scale`` when given); empty where not measured."""
+        values = [r[key] for r in rows]
+        if scale is None:
+            return ["" if v is None else f"{v:.0f}" for v in values]
+        return ["" if v is None else f"{v / scale:.1f}" for v in values]
+
+    header = ["N cases at once", *(f"{r['n_cases']:g}" for r in rows)]
+    table = [
+        ["robot-s per wall-s, every signal recorded", *cells("recorded_robot_s_per_s")],
+        [f"times the single-case loop ({single:.3g})", *cells("recorded_robot_s_per_s", single)],
+        ["robot-s per wall-s, metrics only (as sweeps run)", *cells("not_recorded_robot_s_per_s")],
+        ["times the single-case loop, metrics only", *cells("not_recorded_robot_s_per_s", single)],
+    ]
+    if mj:
+        table.append([f"times MuJoCo's rollout of our MJCF ({mj:.3g}, N = 100), metrics only",
+                      *cells("not_recorded_robot_s_per_s", mj)])  # fmt: skip
+    text = _table(header, table)
+    again = data["n1_second_case_robot_s_per_s"]
+    memory = data["memory_not_recorded"]
+    lines = [
+        f"- {data['threads']} threads, {data['case_duration_s']:g} s of robot time a case; the "
+        f"bare `pin.constraintDynamics` floor of the single-case loop: "
+        f"{data['constraint_dynamics_floor_robot_s_per_s']:.3g} robot-s per wall-s.",
+    ]
+    if again is not None:
+        lines.append(
+            f"- N = 1 is the first case of its cycle (its reference sampled); a second case of "
+            f"the same cycle (the reference from the store): {again:.0f} robot-s per wall-s, "
+            f"{again / single:.1f} times the single-case loop."
+        )
+    held = "; ".join(f"{m['kB_per_case']:.3g} kB a case at N = {m['n_cases']:g}" for m in memory)
+    lines.append(f"- Memory without recording: {held}.")
+    if data["first_use_compile_s"] is not None:
+        lines.append(
+            f"- First use in a fresh process with an empty cache (compile): "
+            f"{data['first_use_compile_s']:.0f} s."
+        )
+    return text + "\n" + "\n".join(lines) + "\n" + _made_by("bench_batch")
+
+
 def sweep_throughput() -> str:
     """``bench_sweep.py --json``: cases per minute on 1 and 2 workers, pool and Dask."""
     data = _json(RESULTS / "bench_sweep.json")
@@ -999,6 +1047,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "study-timing": study_timing,
     "timing-cost": timing_cost,
     "timing-schemes": timing_schemes,
+    "batch-throughput": batch_throughput,
 }
 
 
