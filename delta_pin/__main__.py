@@ -1,5 +1,5 @@
 """``python -m delta_pin`` runs the command line, like the ``delta-pin`` script."""
 
-from .cli import main
+from .cli import run
 
-raise SystemExit(main())
+run()

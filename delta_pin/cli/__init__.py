@@ -10,6 +10,6 @@ imported inside the ``_run`` functions, so that an optional dependency is only n
 the command that uses it.
 """
 
-from .main import build_parser, main
+from .main import build_parser, main, run
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "run", "build_parser"]

@@ -1,7 +1,5 @@
 """``python -m delta_pin.cli``: the ``delta-pin`` command."""
 
-import sys
+from .main import run
 
-from .main import main
-
-sys.exit(main())
+run()

@@ -6,9 +6,11 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import signal
 import sys
 import traceback
 from collections.abc import Callable, Iterator, Sequence
+from typing import NoReturn
 
 from ..errors import DeltaError
 from ..files import Terminated, sigterm_as_interrupt
@@ -176,6 +178,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     the command's work is done, no stdout at all is not an error."""
     with _standard_streams(), sigterm_as_interrupt():
         return _main(argv)
+
+
+def run(argv: Sequence[str] | None = None) -> NoReturn:
+    """The process's entry point (the ``delta-pin`` script and every ``python -m``): exit
+    with :func:`main`'s status. Once the command's work is done and its status decided (its
+    files written or removed), a SIGINT or SIGTERM changes nothing and is ignored while the
+    interpreter shuts down: Python puts its own handlers back to the default late in its
+    shutdown, and a signal there killed the process with no message and a status (-2) that
+    said it was cut off mid-work (tests/test_pool.py). :func:`main` itself leaves the
+    handlers as they were (it is also called in-process)."""
+    code = main(argv)
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        with contextlib.suppress(ValueError, OSError):  # not the main thread: leave them
+            signal.signal(sig, signal.SIG_IGN)
+    sys.exit(code)
 
 
 def _main(argv: Sequence[str] | None) -> int:

@@ -1,5 +1,5 @@
 """``python -m delta_pin.sweep SPEC.toml --out DIR ...``: ``delta-pin sweep`` through the
-command line's one entry point (:func:`delta_pin.cli.main.main`): its exit statuses, one-line
+command line's one entry point (:func:`delta_pin.cli.main.run`): its exit statuses, one-line
 errors, ``--traceback``, SIGTERM cleaned up as Ctrl-C, closed streams."""
 
 from __future__ import annotations
@@ -8,6 +8,7 @@ import sys
 from collections.abc import Sequence
 
 from ..cli.main import main as cli_main
+from ..cli.main import run
 
 __all__ = ["main"]
 
@@ -18,4 +19,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run(["sweep", *sys.argv[1:]])

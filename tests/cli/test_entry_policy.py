@@ -151,9 +151,27 @@ def temporaries(folder: Path) -> list[Path]:
 def test_every_entry_point_is_the_command_lines_main() -> None:
     package_main = importlib.util.find_spec("delta_pin.__main__")
     assert package_main is not None and package_main.origin is not None
-    assert "from .cli import main" in Path(package_main.origin).read_text()
-    assert 'delta-pin = "delta_pin.cli:main"' in (ROOT / "pyproject.toml").read_text()
+    assert "from .cli import run" in Path(package_main.origin).read_text()
+    assert 'delta-pin = "delta_pin.cli:run"' in (ROOT / "pyproject.toml").read_text()
     assert sweep_main_module.cli_main is main and delta_pin.cli.main is main
+    assert sweep_main_module.run is delta_pin.cli.run
+
+
+def test_a_signal_after_the_work_is_done_changes_no_status(monkeypatch: pytest.MonkeyPatch) -> None:
+    """run() exits with main()'s status and, from then on, ignores SIGINT and SIGTERM (a
+    signal during the interpreter's shutdown had killed reproduce with -2 and no message)."""
+    cli = sys.modules["delta_pin.cli.main"]  # the module (delta_pin.cli.main is the function)
+
+    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    monkeypatch.setattr(cli, "main", lambda argv=None: 0)
+    try:
+        with pytest.raises(SystemExit) as stop:
+            cli.run(["reproduce"])
+        assert stop.value.code == 0
+        assert signal.getsignal(signal.SIGINT) == signal.getsignal(signal.SIGTERM) == signal.SIG_IGN
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, handler)
 
 
 def test_the_sweep_modules_bug_is_one_line_and_its_trace_on_request(
