@@ -240,10 +240,27 @@ def _extras() -> set[str]:
     return set(meta["project"]["optional-dependencies"])
 
 
+def _extra_modules(code: str) -> set[str]:
+    """The modules the extras a block installs (``pip install ... .[docs]``) bring, as the
+    names their requirements import by (``myst-parser`` -> ``myst_parser``)."""
+    meta = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    table = meta["project"]["optional-dependencies"]
+    named = {
+        e for m in re.findall(r"pip install[^;&|\n]*\[([\w,-]+)\]", code) for e in m.split(",")
+    }
+    out = set()
+    for extra in named & set(table):
+        for req in table[extra]:
+            out.add(re.split(r"[\s<>=!~;\[]", req, maxsplit=1)[0].lower().replace("-", "_"))
+    return out
+
+
 def check_shell(code: str) -> list[str]:
     """What a shell block names that does not exist: ``delta-pin`` commands and options,
-    ``python -m`` modules, ``python FILE`` scripts, ``pip install`` extras."""
+    ``python -m`` modules (or modules the extras it installs bring, where those are not
+    installed here), ``python FILE`` scripts, ``pip install`` extras."""
     problems, options, extras = [], _parser_options(), _extras()
+    brought = _extra_modules(code)
     for line in code.replace("\\\n", " ").splitlines():
         words = shlex.split(line, comments=True)
         for command in " ".join(words).replace("&&", ";").replace("|", ";").split(";"):
@@ -260,7 +277,7 @@ def check_shell(code: str) -> list[str]:
                         problems.append(f"delta-pin {sub} has no {opt}")
             elif w[0] in ("python", "python3"):
                 if w[1] == "-m":
-                    if importlib.util.find_spec(w[2]) is None:
+                    if importlib.util.find_spec(w[2]) is None and w[2] not in brought:
                         problems.append(f"no module {w[2]}")
                 elif not (ROOT / w[1]).is_file():
                     problems.append(f"no file {w[1]}")
@@ -280,6 +297,11 @@ def test_the_shell_check_can_fail() -> None:
         "no file scripts/nope.py",
         "no extra tset",
     ]
+    # a module is found, or brought by an extra the same block installs
+    assert check_shell("python -m sphinx_nope") == ["no module sphinx_nope"]
+    assert check_shell("pip install '.[docs]' && python -m myst_parser") == []
+    brought = check_shell("pip install '.[test]' && python -m sphinx_nope")
+    assert brought == ["no module sphinx_nope"]
 
 
 @pytest.mark.parametrize("block", [b for b in ALL if b.lang == "bash"], ids=lambda b: b.id)
