@@ -104,7 +104,10 @@ HELPERS = (
     "_column",
     "_rod",
     "_row",
+    "_empty",
+    "_axial",
     "_body",
+    "_axial_body",
     "_chain",
     "_rows",
     "_states",
@@ -337,12 +340,9 @@ def _body(
     frame); its frame origin moves with dq_k only, velocity ``eo`` per unit dq_k and
     acceleration ``ao`` at ddq = 0; w_j: angular velocity per unit dq_j; ``om``, ``al``:
     angular velocity and acceleration at ddq = 0."""
-    mass = robot[o]
-    empty = mass == 0.0
-    for t in range(9):
-        empty = empty and robot[o + 4 + t] == 0.0
-    if empty:
+    if _empty(robot, o):
         return
+    mass = robot[o]
     ex, ey, ez = axes
     r = _frame(ex, ey, ez, (robot[o + 1], robot[o + 2], robot[o + 3]))
     v0 = _cross(w0, r)
@@ -364,6 +364,85 @@ def _body(
     moment = _axpy(1.0, ial, _cross(om, iom))
     grav = (robot[GRAVITY_AT], robot[GRAVITY_AT + 1], robot[GRAVITY_AT + 2])
     # unrolled (a tuple indexed by a loop variable costs more than the arithmetic)
+    _row(m_out, b_out, g_out, 0, mass, v0, w0, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
+    _row(m_out, b_out, g_out, 1, mass, v1, w1, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
+    _row(m_out, b_out, g_out, 2, mass, v2, w2, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
+
+
+def _empty(robot: np.ndarray, o: int) -> bool:
+    """The body at ``o`` has no mass and no inertia."""
+    empty = robot[o] == 0.0
+    for t in range(9):
+        empty = empty and robot[o + 4 + t] == 0.0
+    return empty
+
+
+def _axial(robot: np.ndarray, o: int) -> bool:
+    """The body at ``o`` (a rod pair, its frame's z axis along the rods) has mass, its centre
+    of mass on its z axis and an inertia diag(I_t, I_t, I_a) in its frame: the URDF's solid
+    cylinders, whose terms :func:`_axial_body` sums without the frame."""
+    return (
+        robot[o] != 0.0
+        and robot[o + 1] == 0.0
+        and robot[o + 2] == 0.0
+        and robot[o + 5] == 0.0
+        and robot[o + 6] == 0.0
+        and robot[o + 7] == 0.0
+        and robot[o + 9] == 0.0
+        and robot[o + 10] == 0.0
+        and robot[o + 11] == 0.0
+        and robot[o + 4] == robot[o + 8]
+    )
+
+
+def _axial_body(
+    robot: np.ndarray,
+    o: int,
+    k: int,
+    d: tuple[float, float, float],
+    col0: tuple[float, float, float],
+    col1: tuple[float, float, float],
+    col2: tuple[float, float, float],
+    dw: tuple[float, float, float],
+    ddd: tuple[float, float, float],
+    da: tuple[float, float, float],
+    ao: tuple[float, float, float],
+    w0: tuple[float, float, float],
+    w1: tuple[float, float, float],
+    w2: tuple[float, float, float],
+    al: tuple[float, float, float],
+    spin: float,
+    dd: tuple[float, float, float],
+    m_out: np.ndarray,
+    b_out: np.ndarray,
+    g_out: np.ndarray,
+) -> None:
+    """:func:`_body` for a rod pair that :func:`_axial` accepts (d: the rods' unit direction,
+    the frame's -z; col_j = d d / d q_j; dw_j = d . w_j; ddd = d'' and ``ao`` the elbow's
+    acceleration at ddq = 0; ``spin`` = d . omega; dd = d'). Its centre of mass is at
+    s d from the elbow (s = -c_z), so it moves with dA_k/dq_k + s col_j and accelerates with
+    ao + s d''; I_w = I_t 1 + (I_a - I_t) d d^T, and omega x I_w omega = (I_a - I_t) spin d'
+    (omega x d = d', as d . d' = 0)."""
+    mass, s = robot[o], -robot[o + 3]
+    it, ia = robot[o + 4], robot[o + 12]
+    da_ = ia - it
+    v0 = (s * col0[0], s * col0[1], s * col0[2])
+    v1 = (s * col1[0], s * col1[1], s * col1[2])
+    v2 = (s * col2[0], s * col2[1], s * col2[2])
+    if k == 0:
+        v0 = _axpy(1.0, da, v0)
+    elif k == 1:
+        v1 = _axpy(1.0, da, v1)
+    else:
+        v2 = _axpy(1.0, da, v2)
+    ac = _axpy(s, ddd, ao)
+    # I_w alpha + omega x I_w omega
+    moment = _axpy(it, al, _axpy(da_ * _dot(d, al), d, (da_ * spin * dd[0], da_ * spin * dd[1],
+                                                       da_ * spin * dd[2])))  # fmt: skip
+    grav = (robot[GRAVITY_AT], robot[GRAVITY_AT + 1], robot[GRAVITY_AT + 2])
+    iw0 = _axpy(da_ * dw[0], d, (it * w0[0], it * w0[1], it * w0[2]))
+    iw1 = _axpy(da_ * dw[1], d, (it * w1[0], it * w1[1], it * w1[2]))
+    iw2 = _axpy(da_ * dw[2], d, (it * w2[0], it * w2[1], it * w2[2]))
     _row(m_out, b_out, g_out, 0, mass, v0, w0, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
     _row(m_out, b_out, g_out, 1, mass, v1, w1, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
     _row(m_out, b_out, g_out, 2, mass, v2, w2, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
@@ -486,16 +565,27 @@ def _chain(
     w2 = _axpy(dv * psi_j[2], d, _cross(d, col2))
     om = _axpy(dv * psi_d, d, _cross(d, dd))
     al = _axpy(dv * psi_d, dd, _axpy(dv_d * psi_d + dv * psi_dd, d, _cross(d, ddd)))
+    ao = (dqk * dqk * dda[0], dqk * dqk * dda[1], dqk * dqk * dda[2])
+    rods = base + ROD_AT
+    axial = _axial(robot, rods)
+    if axial:  # the rods' inertia symmetric about their own axis: no frame needed
+        dw = (dv * psi_j[0], dv * psi_j[1], dv * psi_j[2])
+        _axial_body(
+            robot, rods, k, d, col0, col1, col2, dw, ddd, da, ao, w0, w1, w2, al,
+            dv * psi_d, dd, m_out, b_out, g_out,
+        )  # fmt: skip
+    if axial and _empty(robot, base + CROSS_AT):
+        return
     rcos = math.sqrt(rc)
     sp, cp = -du * rcos, -dz * rcos
     ex = (cp * ux, cp * uy, -sp)
-    ez = (-d[0], -d[1], -d[2])
-    ey = _cross(ez, ex)
-    ao = (dqk * dqk * dda[0], dqk * dqk * dda[1], dqk * dqk * dda[2])
-    _body(
-        robot, base + ROD_AT, k, (ex, ey, ez), da, ao, w0, w1, w2, om, al,
-        m_out, b_out, g_out,
-    )  # fmt: skip
+    if not axial:
+        ez = (-d[0], -d[1], -d[2])
+        ey = _cross(ez, ex)
+        _body(
+            robot, rods, k, (ex, ey, ez), da, ao, w0, w1, w2, om, al,
+            m_out, b_out, g_out,
+        )  # fmt: skip
     # the cross link: frame R_z(phi) R_y(psi), omega = psi' v
     w0 = (psi_j[0] * v[0], psi_j[0] * v[1], psi_j[0] * v[2])
     w1 = (psi_j[1] * v[0], psi_j[1] * v[1], psi_j[1] * v[2])
@@ -616,9 +706,9 @@ def forward_dynamics(
     ddq_out: np.ndarray,
     x_out: np.ndarray,
 ) -> int:
-    """ddq = M^-1 (tau - C dq - G) [rad/s^2] (3,) under motor torques tau [N m] (3,), by a
-    Cholesky factorisation of M, into ``ddq_out``; the platform centre X [m] into ``x_out``;
-    the status (NaN on failure)."""
+    """ddq = M^-1 (tau - C dq - G) [rad/s^2] (3,) under motor torques tau [N m] (3,), by the
+    adjugate of M over its determinant, into ``ddq_out``; the platform centre X [m] into
+    ``x_out``; the status (NaN on failure, or where det M <= 0)."""
     m = np.empty((3, 3))
     b, g = np.empty(3), np.empty(3)
     return forward_dynamics_into(robot, q, dq, tau, ddq_out, x_out, m, b, g)
@@ -648,18 +738,23 @@ def forward_dynamics_into(
     r0 = tau[0] - b[0] - g[0]
     r1 = tau[1] - b[1] - g[1]
     r2 = tau[2] - b[2] - g[2]
-    l00 = math.sqrt(m[0, 0])
-    l10 = m[1, 0] / l00
-    l20 = m[2, 0] / l00
-    l11 = math.sqrt(m[1, 1] - l10 * l10)
-    l21 = (m[2, 1] - l20 * l10) / l11
-    l22 = math.sqrt(m[2, 2] - l20 * l20 - l21 * l21)
-    y0 = r0 / l00
-    y1 = (r1 - l10 * y0) / l11
-    y2 = (r2 - l20 * y0 - l21 * y1) / l22
-    z2 = y2 / l22
-    z1 = (y1 - l21 * z2) / l11
-    z0 = (y0 - l10 * z1 - l20 * z2) / l00
+    # M symmetric positive definite, 3 x 3: its adjugate over its determinant (one division
+    # and no square root on the critical path, where a Cholesky solve chains three of each)
+    m00, m01, m02, m11, m12, m22 = m[0, 0], m[0, 1], m[0, 2], m[1, 1], m[1, 2], m[2, 2]
+    a00 = m11 * m22 - m12 * m12
+    a01 = m02 * m12 - m01 * m22
+    a02 = m01 * m12 - m02 * m11
+    a11 = m00 * m22 - m02 * m02
+    a12 = m01 * m02 - m00 * m12
+    a22 = m00 * m11 - m01 * m01
+    det = m00 * a00 + m01 * a01 + m02 * a02
+    if not det > 0.0:  # not positive definite (a model no physical robot has)
+        ddq_out[0], ddq_out[1], ddq_out[2] = math.nan, math.nan, math.nan
+        return status
+    rd = 1.0 / det
+    z0 = (a00 * r0 + a01 * r1 + a02 * r2) * rd
+    z1 = (a01 * r0 + a11 * r1 + a12 * r2) * rd
+    z2 = (a02 * r0 + a12 * r1 + a22 * r2) * rd
     ddq_out[0], ddq_out[1], ddq_out[2] = z0, z1, z2
     return status
 

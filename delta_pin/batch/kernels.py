@@ -116,7 +116,10 @@ _DIGEST = _sources_digest()
 #: dynamics call about 20 % cheaper for 10 % more compile time. The small helpers on tuples
 #: LLVM inlines by itself; inlining them at numba's level too, or the dynamics into the
 #: plant step, tripled the compile time (docs/batch.md).
-_INLINE = frozenset({"_row", "_body", "_chain", "_rod", "_kinematics", "_world_inertia"})
+_INLINE = frozenset(
+    {"_row", "_empty", "_axial", "_body", "_axial_body", "_chain", "_rod", "_kinematics",
+     "_world_inertia"}
+)  # fmt: skip
 # one namespace for every compiled function: each module's names, then the compiled builds
 _namespace: dict[str, Any] = {
     **vars(summary),

@@ -548,3 +548,32 @@ def test_the_passive_joints_damping_is_pinocchio_s_passive_velocity_map(name: st
     folded = np.array([3.0, 0.0, 0.0])  # arm 1 folded back over the base: no assembly
     for f in (passive.passive_damping, compiled):
         assert f(r, folded, zero, d) == NO_ASSEMBLY and np.isnan(d).all()
+
+
+@pytest.mark.parametrize("mass_model", ["distributed", "lumped"])
+def test_the_axial_rods_shortcut_equals_the_general_body(mass_model: str) -> None:
+    """The URDF's rod pairs (centre of mass on their axis, inertia diag(I_t, I_t, I_a)) take
+    the frame-free sum of _axial_body; an off-diagonal entry of the smallest subnormal sends
+    the same rods through the general _body with their frame: the same dynamics to 1e-14."""
+    robot = robot_array(mass_model=mass_model, payload=0.7)
+    rods = [cf.CHAINS_AT + k * cf.CHAIN_SIZE + cf.ROD_AT for k in range(3)]
+    general = robot.copy()
+    for o in rods:
+        general[o + 5] = general[o + 7] = 5e-324  # I_xy, I_yx: exact symmetry broken
+    axial = [cf._axial(robot, o) for o in rods]
+    assert axial == [robot[rods[0]] != 0.0] * 3  # lumped: massless rods, neither path
+    assert not any(cf._axial(general, o) for o in rods)
+    rng = np.random.default_rng(5)
+    worst = 0.0
+    for _ in range(200):
+        q = rng.uniform(-0.3, 1.0, 3)
+        dq = rng.uniform(-4.0, 4.0, 3)
+        outs = []
+        for r in (robot, general):
+            m, b, g, x = np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3)
+            if kn.dynamics(r, q, dq, m, b, g, x) != OK:
+                break
+            outs.append(np.concatenate([m.ravel(), b, g]))
+        if len(outs) == 2:
+            worst = max(worst, float(np.max(np.abs(outs[0] - outs[1])) / np.max(np.abs(outs[1]))))
+    assert worst <= 1e-14, worst
