@@ -106,8 +106,29 @@ def bspline_basis(x: ArrayLike, knots: ArrayLike, order: int) -> Array:
     return b[0] if xa.ndim == 0 else b
 
 
+#: :func:`pieces` already computed, by (control points' bytes, order): a sweep builds one
+#: network per case, most on the same knots (at most this many kept).
+_PIECES: dict[tuple[bytes, int], tuple[Array, Array, Array, NDArray[np.intp]]] = {}
+_PIECES_KEPT = 64
+
+
 def pieces(lam: Array, order: int) -> tuple[Array, Array, Array, NDArray[np.intp]]:
-    """The basis as polynomial pieces, for :meth:`~controllers.bsnn.BSNN.learn`.
+    """The basis as polynomial pieces, for :meth:`~controllers.bsnn.BSNN.learn` (read-only
+    arrays, computed once per control points and order: :func:`_pieces`)."""
+    key = (np.asarray(lam, dtype=np.float64).tobytes(), int(order))
+    out = _PIECES.get(key)
+    if out is None:
+        out = _pieces(lam, order)
+        for a in out:
+            a.setflags(write=False)
+        if len(_PIECES) >= _PIECES_KEPT:
+            _PIECES.pop(next(iter(_PIECES)))
+        _PIECES[key] = out
+    return out
+
+
+def _pieces(lam: Array, order: int) -> tuple[Array, Array, Array, NDArray[np.intp]]:
+    """The basis as polynomial pieces.
 
     Piece p = ``searchsorted(lambda, x, "right")``: 1, ..., n - 1 the knot intervals, 0 and
     n the clamped ends (constant). On piece p, with xi = (x - start[p]) inv_h[p], the

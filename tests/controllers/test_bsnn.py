@@ -538,3 +538,19 @@ def test_slow_learning_with_error_gain_one() -> None:
     e_nn = _hold(PDBSNN(error_gain=1.0), seconds=3.0)
     ratio = np.abs(e_nn[-1] / e_pd[-1])
     assert (ratio < 0.5).all() and (ratio > 0.05).all()
+
+
+def test_the_pieces_are_computed_once_per_knots_and_order_and_are_read_only() -> None:
+    from controllers import bspline
+
+    lam = np.linspace(-1.0, 1.0, 11)
+    first = bspline.pieces(lam, 3)
+    assert bspline.pieces(lam.copy(), 3) is first  # the same knots: the same tables
+    assert bspline.pieces(lam, 2) is not first
+    for got, fresh in zip(first, bspline._pieces(lam, 3), strict=True):
+        assert np.array_equal(got, fresh) and not got.flags.writeable
+    with pytest.raises(ValueError):
+        first[2][0, 0, 0] = 1.0
+    for i in range(bspline._PIECES_KEPT + 5):  # bounded: the oldest go first
+        bspline.pieces(np.linspace(0.0, 1.0 + i, 5), 2)
+    assert len(bspline._PIECES) <= bspline._PIECES_KEPT
