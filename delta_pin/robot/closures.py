@@ -21,21 +21,35 @@ from .generated import header
 from .naming import NAMES
 from .parameters import DeltaParameters, as_params
 
-__all__ = ["CLOSURE_TYPES", "closures_yaml", "read_closures", "frame_id", "build_constraints"]
+__all__ = [
+    "CLOSURE_TYPES",
+    "closures_spec",
+    "closures_yaml",
+    "read_closures",
+    "frame_id",
+    "build_constraints",
+]
 
 #: Closure types of the YAML and the Pinocchio contact type of each.
 CLOSURE_TYPES = {"3d": pin.ContactType.CONTACT_3D, "6d": pin.ContactType.CONTACT_6D}
 
 
-def closures_yaml(params: DeltaParameters | None = None) -> str:
-    """The closures YAML text of the Delta with ``params`` (default: the paper's robot)."""
+def closures_spec(params: DeltaParameters | None = None) -> dict[str, Any]:
+    """The closures of the Delta with ``params`` (default: the paper's robot) as the
+    dictionary :func:`closures_yaml` writes and :func:`read_closures` reads back (equal)."""
     p = as_params(params)
-    doc = {
+    return {
         "closed_loop": [list(pair) for pair in NAMES.closures],
         "type": ["3d"] * len(NAMES.closures),
         "name_mot": list(NAMES.motors),
         "rotor_inertia": {m: float(p.I_act) for m in NAMES.motors},
     }
+
+
+def closures_yaml(params: DeltaParameters | None = None) -> str:
+    """The closures YAML text of the Delta with ``params`` (default: the paper's robot)."""
+    p = as_params(params)
+    doc = closures_spec(p)
     comment = "".join(f"# {line}\n" for line in header(p))
     comment += (
         "# closed_loop: frame pairs that coincide (cut ends); type 3d: a ball joint.\n"

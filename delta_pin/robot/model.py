@@ -22,7 +22,7 @@ from ..errors import (
 )
 from ..files import write_text_atomic
 from ..typing import Array
-from ..validation import choice, finite_result, positive, vector
+from ..validation import choice, finite_result, flag, positive, vector
 from . import closed_loop as cl
 from . import kinematics as kin
 from .bodies import rod_hang_angle
@@ -31,7 +31,7 @@ from .files import model_files
 from .mass_model import MASS_MODELS, MassModel
 from .naming import CHAINS, NAMES, PLATFORM_JOINTS
 from .parameters import DeltaParameters, as_params
-from .reading import PinocchioDescription, read_description, read_srdf
+from .reading import PinocchioDescription, read_description, read_srdf, tree_description
 from .srdf import disabled_collision_pairs, named_poses, srdf_string
 from .urdf import urdf_string
 from .wrench import InverseDynamics, payload_inertia, platform_wrench
@@ -117,13 +117,23 @@ class DeltaModel:
 
     @classmethod
     def load(
-        cls, params: DeltaParameters | None = None, mass_model: MassModel = "distributed"
+        cls,
+        params: DeltaParameters | None = None,
+        mass_model: MassModel = "distributed",
+        *,
+        geometry: bool = True,
     ) -> DeltaModel:
         """The Delta with ``params`` read from its URDF, closures YAML and SRDF: the shipped
         files for the paper's robot, else files generated once in a temporary folder
-        (:func:`generate_description`), removed before the return."""
+        (:func:`generate_description`), removed before the return.
+
+        ``geometry=False``: the same ``model`` (tree, armature, gravity, mass model) and
+        closures built in memory (:func:`~delta_pin.robot.reading.tree_description`), with
+        empty visual and collision models and nothing of the SRDF."""
         p = as_params(params)
         choice("mass_model", mass_model, MASS_MODELS)
+        if not flag("geometry", geometry):
+            return cls._of(p, mass_model, tree_description(p, mass_model))
         if p == DeltaParameters.paper():
             files = model_files()
             return cls.from_files(files["urdf"], files["yaml"], p, mass_model, files["srdf"])

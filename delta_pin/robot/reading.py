@@ -1,20 +1,22 @@
-"""Read the description files (URDF, closures YAML, optional SRDF) into Pinocchio objects."""
+"""Read the description files (URDF, closures YAML, optional SRDF) into Pinocchio objects,
+or build the same tree and closures in memory without its geometry (:func:`tree_description`)."""
 
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 from pathlib import Path
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
 from ..errors import ModelFileError
 from ..validation import choice, file_path
-from .closures import build_constraints, read_closures
+from .closures import build_constraints, closures_spec, read_closures
 from .generated import parameter_mismatch
 from .mass_model import MASS_MODELS, MassModel, make_lumped
-from .parameters import DeltaParameters
+from .parameters import DeltaParameters, as_params
+from .urdf import urdf_string
 
 __all__ = [
     "MAX_XML_DEPTH",
@@ -24,12 +26,16 @@ __all__ = [
     "file_path",
     "read_description",
     "read_srdf",
+    "tree_description",
 ]
 
 #: Deepest element nesting of an XML description handed to Pinocchio (its SRDF and MJCF
 #: parsers recurse, and crash the interpreter on a file nested thousands deep); the Delta's
 #: files nest fewer than 15 levels.
 MAX_XML_DEPTH = 256
+
+#: The source named by the errors of :func:`tree_description` (there is no file).
+_GENERATED = "delta.urdf (generated in memory)"
 
 
 def check_xml(path: Path, what: str) -> None:
@@ -104,6 +110,42 @@ def read_description(
         collision = pin.buildGeomFromUrdf(model, str(urdf), pin.GeometryType.COLLISION)
     except (RuntimeError, ValueError) as exc:
         raise ModelFileError(urdf, f"Pinocchio cannot read it: {exc}") from exc
+    constraints, motors, pairs = _complete(model, closures, params, mass_model, urdf)
+    collision.addAllCollisionPairs()
+    if srdf is not None:
+        read_srdf(model, collision, srdf)
+    return PinocchioDescription(model, visual, collision, constraints, motors, pairs)
+
+
+def tree_description(
+    params: DeltaParameters | None = None, mass_model: MassModel = "distributed"
+) -> PinocchioDescription:
+    """What :func:`read_description` gives for the files of ``params`` (default: the paper's
+    robot), the same tree and closures, built in memory from :func:`urdf_string` and
+    :func:`closures_spec` (no file, no SRDF): empty visual and collision models."""
+    p = as_params(params)
+    choice("mass_model", mass_model, MASS_MODELS)
+    try:
+        model = pin.buildModelFromXML(urdf_string(p))
+    except (RuntimeError, ValueError) as exc:
+        raise ModelFileError(_GENERATED, f"Pinocchio cannot read it: {exc}") from exc
+    constraints, motors, pairs = _complete(model, closures_spec(p), p, mass_model, _GENERATED)
+    return PinocchioDescription(
+        model, pin.GeometryModel(), pin.GeometryModel(), constraints, motors, pairs
+    )
+
+
+def _complete(
+    model: pin.Model,
+    closures: Path | dict[str, Any],
+    params: DeltaParameters,
+    mass_model: MassModel,
+    urdf: str | Path,
+) -> tuple[pin.StdVec_RigidConstraintModel, tuple[str, ...], tuple[tuple[str, str], ...]]:
+    """The tree just parsed from ``urdf`` checked (finite, the parameters' total mass) and
+    completed in place: gravity, armature (the closures' ``rotor_inertia``, else I_act), the
+    mass model; with the closures (a YAML file, read after the checks, or its dictionary):
+    (constraint models, motor joints, closure pairs)."""
     _check_finite(model, urdf)
     mass, expected = pin.computeTotalMass(model), params.m_p + 3.0 * (params.m_a + params.m_fa)
     if not abs(mass - expected) <= 1e-9 * expected:
@@ -112,24 +154,20 @@ def read_description(
             f"its total mass is {mass:.9g} kg, the parameters' m_p + 3 (m_a + m_fa) = "
             f"{expected:.9g} kg: the files were made from other parameters",
         )
-    spec = read_closures(closures)
+    source = closures if isinstance(closures, Path) else "closures"
+    spec = read_closures(closures) if isinstance(closures, Path) else closures
     model.gravity = pin.Motion(np.array([0.0, 0.0, -params.g, 0.0, 0.0, 0.0]))
     pairs = tuple((str(a), str(b)) for a, b in spec["closed_loop"])
-    constraints = build_constraints(model, pairs, spec["type"], closures)
+    constraints = build_constraints(model, pairs, spec["type"], source)
     rotor = spec.get("rotor_inertia") or {}
     for name in spec["name_mot"]:
         if not model.existJointName(name):
-            raise ModelFileError(closures, f"motor joint '{name}' is not in {urdf.name}")
+            raise ModelFileError(source, f"motor joint '{name}' is not in {Path(urdf).name}")
         idx_v = model.joints[model.getJointId(name)].idx_v
         model.armature[idx_v] = float(rotor.get(name, params.I_act))
     if mass_model == "lumped":
         make_lumped(model, params)
-    collision.addAllCollisionPairs()
-    if srdf is not None:
-        read_srdf(model, collision, srdf)
-    return PinocchioDescription(
-        model, visual, collision, constraints, tuple(spec["name_mot"]), pairs
-    )
+    return constraints, tuple(spec["name_mot"]), pairs
 
 
 def read_srdf(model: pin.Model, collision: pin.GeometryModel, srdf: str | Path) -> None:
@@ -162,7 +200,7 @@ def read_srdf(model: pin.Model, collision: pin.GeometryModel, srdf: str | Path) 
         )
 
 
-def _check_finite(model: pin.Model, path: Path) -> None:
+def _check_finite(model: pin.Model, path: str | Path) -> None:
     """Every inertia, joint placement and frame placement of ``model`` is finite, every mass
     >= 0 (a URDF may write ``nan``; Pinocchio takes it)."""
     for jid in range(model.njoints):
