@@ -100,12 +100,14 @@ class _Cache:
         return out
 
     def delta(self, params: DeltaParameters, mass_model: str) -> Any:
-        """The :class:`~delta_pin.robot.DeltaModel` of a robot and mass model, loaded once."""
+        """The :class:`~delta_pin.robot.DeltaModel` of a robot and mass model, loaded once
+        without geometry (the robot arrays and the controllers' models read only its tree
+        and closures)."""
         from ..robot.model import DeltaModel
 
         return _MODELS.get(
             (params, mass_model),
-            lambda: DeltaModel.load(params, mass_model),  # type: ignore[arg-type]
+            lambda: DeltaModel.load(params, mass_model, geometry=False),  # type: ignore[arg-type]
         )
 
     def default_cycle(self, params: DeltaParameters) -> CartesianTrajectory:

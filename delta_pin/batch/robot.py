@@ -52,8 +52,8 @@ def robot_array(
 ) -> Array:
     """The robot array (ROBOT_SIZE,) of ``params`` (default the paper's robot) with
     ``mass_model`` (``"distributed"`` or ``"lumped"``) and ``payload``, from the model
-    ``DeltaModel.load(params, mass_model)`` (:func:`robot_array_of`)."""
-    return robot_array_of(DeltaModel.load(params, mass_model), payload)
+    ``DeltaModel.load(params, mass_model, geometry=False)`` (:func:`robot_array_of`)."""
+    return robot_array_of(DeltaModel.load(params, mass_model, geometry=False), payload)
 
 
 def robot_array_of(model: DeltaModel, payload: Any = None) -> Array:

@@ -41,7 +41,8 @@ class FullModel:
 
     Args:
         model: a :class:`~delta_pin.robot.DeltaModel` (default: ``DeltaModel.load(params,
-            mass_model)``); its Pinocchio model is copied, never changed.
+            mass_model, geometry=False)``: its tree and closures are all this class reads);
+            its Pinocchio model is copied, never changed.
         params: the robot when ``model`` is not given (e.g. with a model error).
         mass_model: ``"distributed"`` (rods with their inertia, the full plant's default) or
             ``"lumped"`` (the paper's assumptions).
@@ -59,7 +60,7 @@ class FullModel:
         mass_model: MassModel = "distributed",
     ) -> None:
         if model is None:
-            model = DeltaModel.load(params, mass_model)
+            model = DeltaModel.load(params, mass_model, geometry=False)
         elif not isinstance(model, DeltaModel):
             raise InvalidParameterError("model", model, "a delta_pin DeltaModel or None")
         self.delta = model
