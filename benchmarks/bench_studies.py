@@ -16,7 +16,8 @@ whole step, so this shows the agreement of the dynamics themselves.
 
 Run: python benchmarks/bench_studies.py [SPEC.toml (default: the shipped robustness.toml)]
 [--cases 32] [--workers 2]
-[--full] [--exact-encoder]
+[--full] [--exact-encoder] [--json PATH] (docs/results/bench_studies.json, written with
+``--full``, is the file study 2's page's speed table is written from, by scripts/tables.py)
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import sys
 import tempfile
 import time
 from collections import Counter
@@ -89,6 +91,7 @@ def main() -> None:
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--full", action="store_true", help="then the whole spec on the batch")
     parser.add_argument("--exact-encoder", action="store_true", help="no quantisation")
+    parser.add_argument("--json", type=Path, metavar="PATH", help="write the figures here too")
     args = parser.parse_args()
 
     if args.spec is None:
@@ -112,11 +115,23 @@ def main() -> None:
     print(f"  batch chunks of {chunk} cases (as the sweep gives the {n} cases)")
 
     results = {}
+    figures: dict[str, Any] = {
+        "spec": Path(args.spec).stem,
+        "cases": n,
+        "sample_cases": len(cases),
+        "sample_seed": args.seed,
+        "workers": args.workers,
+        "chunk_cases": chunk,
+        "exact_encoder": args.exact_encoder,
+    }
     for label, size in (("batch", chunk), ("per-case (--no-batch)", None)):
         load0 = os.getloadavg()[0]
         wall, rows = run(cases, args.workers, size)
         load1 = os.getloadavg()[0]
         results[label] = (wall, rows)
+        key = "sample_batch" if size else "sample_per_case"
+        figures[f"{key}_wall_s"] = round(wall, 3)
+        figures[f"{key}_load_average_before_after"] = f"{load0:.2f} -> {load1:.2f}"
         per = wall / len(cases)
         engines = dict(Counter(r["engine"] for r in rows))
         print(
@@ -127,6 +142,9 @@ def main() -> None:
     print(f"{'ratio':>22}: per-case / batch = {t_single / t_batch:.1f}")
     worst, where = largest_difference(rows_batch, rows_single)
     print(f"{'agreement':>22}: largest relative metric difference {worst:.2e} ({where})")
+    figures["sample_per_case_over_batch"] = round(t_single / t_batch, 2)
+    figures["largest_relative_metric_difference"] = worst
+    figures["largest_difference_where"] = where
     if args.full:
         load0 = os.getloadavg()[0]
         with tempfile.TemporaryDirectory() as tmp:
@@ -143,6 +161,23 @@ def main() -> None:
             f"{'ratio':>22}: per-case extrapolated / whole spec on the batch = "
             f"{t_single / len(cases) * n / wall:.1f}"
         )
+        figures.update(
+            {
+                "whole_spec_batch_wall_s": round(wall, 2),
+                "whole_spec_robot_time_s": round(plan.robot_time_s, 3),
+                "whole_spec_rows_by_status": dict(report.counts),
+                "whole_spec_load_average_before_after": f"{load0:.2f} -> {load1:.2f}",
+                "per_case_extrapolated_wall_s": round(t_single / len(cases) * n, 1),
+                "per_case_extrapolated_over_whole_spec_batch": round(
+                    t_single / len(cases) * n / wall, 2
+                ),
+            }
+        )
+    if args.json:
+        sys.path.insert(0, str(ROOT / "scripts"))
+        from results_file import write_results
+
+        write_results(args.json, figures)
 
 
 if __name__ == "__main__":

@@ -1016,6 +1016,42 @@ def cycle_scaling() -> str:
 
 
 #: Every table, by the name its markers carry.
+def study_batch_speed() -> str:
+    """``bench_studies.py --full --json``: a study's whole spec on the batch engine against a
+    sample of its cases on the per-case path, in one run."""
+    data = _json(RESULTS / "bench_studies.json")
+    n, k = data["cases"], data["sample_cases"]
+    per_case = data["sample_per_case_wall_s"] / k
+    rows = [
+        [
+            f"the whole spec on the batch engine ({data['workers']} workers, chunks of "
+            f"{data['chunk_cases']})",
+            f"{data['whole_spec_batch_wall_s']:.1f} s",
+            f"{data['whole_spec_batch_wall_s'] / n:.4f} s",
+        ],
+        [
+            f"{k} of its cases on the per-case path, extrapolated to {n}",
+            f"{data['per_case_extrapolated_wall_s'] / 60:.1f} min",
+            f"{per_case:.3f} s",
+        ],
+        [
+            "per-case path over the batch engine",
+            f"**{data['per_case_extrapolated_over_whole_spec_batch']:.1f}**",
+            "",
+        ],
+    ]
+    status = ", ".join(f"{v} {k}" for k, v in sorted(data["whole_spec_rows_by_status"].items()))
+    return (
+        _table(["", "wall time", "a case"], rows)
+        + f"\n{n} cases, {data['whole_spec_robot_time_s']:g} s of robot time ({status}). "
+        f"On the sample, the batch took {data['sample_batch_wall_s']:.1f} s "
+        f"({data['sample_per_case_over_batch']:.1f} times less than the per-case path, the "
+        "pool's start included) and the two paths' metrics differ by at most "
+        f"{data['largest_relative_metric_difference']:.1e} relative.\n"
+        + _made_by("bench_studies")
+    )
+
+
 TABLES: dict[str, Callable[[], str]] = {
     "plants": plants,
     "controllers": controllers_table,
@@ -1048,6 +1084,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "timing-cost": timing_cost,
     "timing-schemes": timing_schemes,
     "batch-throughput": batch_throughput,
+    "study-batch-speed": study_batch_speed,
 }
 
 

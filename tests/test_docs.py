@@ -132,6 +132,8 @@ RESULTS_FILES = {
     "bench_plant": ["plant_cost"],
     "bench_sweep": ["sweep_throughput"],
     "bench_timing": ["timing_cost", "timing_schemes"],
+    "bench_batch": ["batch_throughput"],
+    "bench_studies": ["study_batch_speed"],
     "agreements": [
         "inverse_dynamics_checks",
         "mjcf_cross_checks",
@@ -144,6 +146,7 @@ RESULTS_FILES = {
 UNIT = re.compile(
     r"_(us|s|m|N|N_m|rad|rad_s|rad_s2|m_s|m_s2|kg|kg_m2|deg|min|SI)(_|$)|_per_|_over_|_vs_|"
     r"relative|^(cases|points|states|scale|seconds|cpu_count|cores_used|identical_rows)$|calls"
+    r"|^(n_cases|threads|workers|sample_cases|sample_seed|chunk_cases|exact_encoder)$"
     r"|rows_by_status|states_per_case"
 )
 
