@@ -9,8 +9,8 @@ their status checks keep away from zero (the sphere distances, det J_x, and c2 =
 which the serial check bounds), so on every state they return OK for, the twin, which would
 raise ZeroDivisionError instead, computes the same bits.
 
-Compiled code is cached on disk (numba's ``__pycache__`` beside closed_form.py, or
-``NUMBA_CACHE_DIR``), keyed on closed_form.py's source and the argument types (a C-contiguous
+Compiled code is cached on disk (numba's ``__pycache__`` beside each source file, or
+``NUMBA_CACHE_DIR``), keyed on the function's source and the argument types (a C-contiguous
 array and a read-only one are two signatures), not on the options here: clear the cache after
 changing them. The first compile of a process that misses the cache is announced once on
 stderr (:data:`COMPILE_MESSAGE`).
@@ -49,8 +49,8 @@ except ImportError as _exc:  # numba missing: the sweeps fall back (docs/install
     raise OptionalDependencyError(
         "numba", "the compiled batch engine", "pip install numba"
     ) from _exc
+from . import bodies, chain_kinematics, control, loop, model_based, passive, simplified, summary
 from . import closed_form as cf
-from . import control, loop, model_based, passive, simplified, summary
 
 __all__ = [
     "COMPILE_MESSAGE",
@@ -104,7 +104,8 @@ def _sources_digest() -> str:
     import hashlib
 
     h = hashlib.sha256()
-    for mod in (cf, control, loop, model_based, passive, simplified, summary):
+    for mod in (chain_kinematics, bodies, cf, control, loop, model_based, passive, simplified,
+                summary):  # fmt: skip
         h.update(Path(mod.__file__ or "").read_bytes())
     h.update(Path(__file__).read_bytes())
     return h.hexdigest()[:12]
@@ -127,6 +128,8 @@ _namespace: dict[str, Any] = {
     **vars(model_based),
     **vars(loop),
     **vars(passive),
+    **vars(chain_kinematics),
+    **vars(bodies),
     **vars(cf),
 }
 _namespace["prange"] = numba.prange
@@ -171,8 +174,9 @@ def _compiled(
     return dispatcher
 
 
-for _name in cf.HELPERS:
-    _compiled(_name)
+for _module in (chain_kinematics, bodies, cf):
+    for _name in _module.HELPERS:
+        _compiled(_name, _module)
 
 platform_position = _compiled("platform_position")
 dynamics = _compiled("dynamics")

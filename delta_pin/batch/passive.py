@@ -9,7 +9,9 @@ import math
 
 import numpy as np
 
-from .closed_form import CHAIN_SIZE, CHAINS_AT, OK, _axpy, _cross, _dot, _kinematics, _rod
+from .bodies import _rod
+from .chain_kinematics import _axpy, _cross, _dot, _kinematics
+from .layout import CHAIN_SIZE, CHAINS_AT, OK
 
 __all__ = ["HELPERS", "passive_damping"]
 

@@ -24,6 +24,7 @@ from delta_pin.batch import (
     SHAPE,
     batch_dynamics,
     batch_forward_dynamics,
+    bodies,
     passive,
     robot_array,
     robot_array_of,
@@ -560,9 +561,9 @@ def test_the_axial_rods_shortcut_equals_the_general_body(mass_model: str) -> Non
     general = robot.copy()
     for o in rods:
         general[o + 5] = general[o + 7] = 5e-324  # I_xy, I_yx: exact symmetry broken
-    axial = [cf._axial(robot, o) for o in rods]
+    axial = [bodies._axial(robot, o) for o in rods]
     assert axial == [robot[rods[0]] != 0.0] * 3  # lumped: massless rods, neither path
-    assert not any(cf._axial(general, o) for o in rods)
+    assert not any(bodies._axial(general, o) for o in rods)
     rng = np.random.default_rng(5)
     worst = 0.0
     for _ in range(200):
