@@ -1,10 +1,12 @@
 """Cost of the batch engine's closed-form kernels (delta_pin.batch) against Pinocchio's reduced
 dynamics of the full plant (FullModel, FullPlant) for the same quantities, in one run.
 
-Run: python benchmarks/bench_batch_kernels.py [--states 20000] [--compile]
+Run: python benchmarks/bench_batch_kernels.py [--states 20000] [--compile] [--json PATH]
 ``--compile`` first times a cold compile in a subprocess with an empty numba cache. Prints
 microseconds per state (best of several repeats; the machine is noisy, compare the ratios
 printed in one run) and the largest relative differences to Pinocchio on the states timed.
+``--json PATH`` also writes the figures (docs/results/bench_batch_kernels.json is the file
+the batch kernels page's cost table is written from, by scripts/tables.py).
 """
 
 from __future__ import annotations
@@ -60,11 +62,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--states", type=int, default=20_000)
     parser.add_argument("--compile", action="store_true")
+    parser.add_argument("--json", type=Path, metavar="PATH", help="write the figures here too")
     args = parser.parse_args()
+    compile_s = None
     if args.compile:
-        print(
-            f"cold compile of every kernel (empty cache, import included): {cold_compile():.1f} s"
-        )
+        compile_s = cold_compile()
+        print(f"cold compile of every kernel (empty cache, import included): {compile_s:.1f} s")
     rng = np.random.default_rng(0)
     r = robot_array()
     n = args.states
@@ -153,6 +156,19 @@ def main() -> None:
             worst[k] = max(worst[k], float(np.abs(got - want).max() / np.abs(want).max()))
     print(f"max relative difference to FullModel on 200 of these states: M {worst[0]:.2g}, "
           f"C dq {worst[1]:.2g}, G {worst[2]:.2g}")  # fmt: skip
+    if args.json:
+        sys.path.insert(0, str(ROOT / "scripts"))
+        from results_file import write_results
+
+        figures = {
+            "states": n,
+            "cold_compile_s": None if compile_s is None else round(compile_s, 1),
+            "operations": [{"name": k, "per_state_us": round(v * 1e6, 4)} for k, v in rows],
+            "largest_relative_difference_to_full_model": {
+                "M": worst[0], "C_dq": worst[1], "G": worst[2]
+            },
+        }  # fmt: skip
+        write_results(args.json, figures)
 
 
 if __name__ == "__main__":

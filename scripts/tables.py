@@ -1052,6 +1052,37 @@ def study_batch_speed() -> str:
     )
 
 
+def kernel_cost() -> str:
+    """``bench_batch_kernels.py --json``: microseconds a state of the closed-form kernels
+    against Pinocchio's reduced dynamics of the full plant for the same quantities."""
+    data = _json(RESULTS / "bench_batch_kernels.json")
+    ops = {o["name"]: o["per_state_us"] for o in data["operations"]}
+    rows = [[name, f"{us:.3g}"] for name, us in ops.items()]
+    kernel = ops["kernel: M, C dq, G, X (one call)"]
+    forward = ops["kernel: forward dynamics"]
+    worst = data["largest_relative_difference_to_full_model"]
+    lines = [
+        f"- FullModel's three terms cost {ops['FullModel: M_r, C_r dq, G_r'] / kernel:.0f} times "
+        f"one Python call of the kernel, `FullPlant.forward_dynamics` "
+        f"{ops['FullPlant.forward_dynamics'] / forward:.0f} times the kernel's forward dynamics "
+        "(a Python call includes numba's dispatch of its arrays; in the batch loop there is "
+        "none).",
+        f"- Largest relative difference to FullModel on 200 of the states: M {worst['M']:.2g}, "
+        f"C dq {worst['C_dq']:.2g}, G {worst['G']:.2g}.",
+    ]
+    if data["cold_compile_s"] is not None:
+        lines.append(
+            f"- A cold compile of every kernel (empty cache, import included): "
+            f"{data['cold_compile_s']:.0f} s."
+        )
+    return (
+        _table(["operation", "us a state"], rows)
+        + "\n".join(lines)
+        + "\n"
+        + _made_by("bench_batch_kernels")
+    )
+
+
 TABLES: dict[str, Callable[[], str]] = {
     "plants": plants,
     "controllers": controllers_table,
@@ -1085,6 +1116,7 @@ TABLES: dict[str, Callable[[], str]] = {
     "timing-schemes": timing_schemes,
     "batch-throughput": batch_throughput,
     "study-batch-speed": study_batch_speed,
+    "kernel-cost": kernel_cost,
 }
 
 

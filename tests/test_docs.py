@@ -134,6 +134,7 @@ RESULTS_FILES = {
     "bench_timing": ["timing_cost", "timing_schemes"],
     "bench_batch": ["batch_throughput"],
     "bench_studies": ["study_batch_speed"],
+    "bench_batch_kernels": ["kernel_cost"],
     "agreements": [
         "inverse_dynamics_checks",
         "mjcf_cross_checks",
