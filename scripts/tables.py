@@ -1047,8 +1047,7 @@ def study_batch_speed() -> str:
         f"On the sample, the batch took {data['sample_batch_wall_s']:.1f} s "
         f"({data['sample_per_case_over_batch']:.1f} times less than the per-case path, the "
         "pool's start included) and the two paths' metrics differ by at most "
-        f"{data['largest_relative_metric_difference']:.1e} relative.\n"
-        + _made_by("bench_studies")
+        f"{data['largest_relative_metric_difference']:.1e} relative.\n" + _made_by("bench_studies")
     )
 
 
