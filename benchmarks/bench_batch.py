@@ -96,6 +96,9 @@ def single_rate(duration: float) -> tuple[float, float]:
     from delta_pin.sim.runner import run_closed_loop
 
     (cfg,) = configs(1, duration)
+    warm = build_run(cfg)  # the compiled single path loaded (or compiled) before the clock
+    run_closed_loop(warm.plant, warm.controller, warm.trajectory, warm.scenario,
+                    warm.control_dt, duration=0.02)  # fmt: skip
     parts = build_run(cfg)
     t0 = time.perf_counter()
     res = run_closed_loop(parts.plant, parts.controller, parts.trajectory, parts.scenario,
