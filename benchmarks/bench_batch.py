@@ -8,7 +8,9 @@ process with an empty cache), the batch's memory per case and the ratios the iss
 targets are stated in.
 
 The cases differ (payload 0.5 to 1.5 kg, the BSNN's input scale 80 to 120), so the batch
-cannot share work between them. ``--duration`` s of the default cycle each (default 2).
+cannot share work between them. Each rate is the best of a few runs on new cases (three up
+to N = 100, two at N = 1000; the machine is shared). ``--duration`` s of the default cycle
+each (default 2).
 
 N = 1 is measured twice: the first case of its cycle (its reference sampled: what one case
 costs) and a second case of the same cycle (the reference from the process's store, as
@@ -184,9 +186,15 @@ def main() -> None:
     rows = []
     sizes = [int(x) for x in args.n.split(",")]
     for n in sizes:
+        # best of a few runs (the machine is shared); each run new cases (new payloads and
+        # input scales), and at N = 1 a new reference too (a duration 1 ms longer each time:
+        # another reference to sample, as the first case of a cycle has)
+        reps = 3 if n <= 100 else 2 if n <= 1000 else 1
+        dur = [args.duration + (1e-3 * k if n == 1 else 0.0) for k in range(reps)]
         # every signal of N > 1000 cases recorded would not fit (about 0.5 MB a case)
-        rate = batch_rate(n, args.duration) if n <= 1000 else None
-        bare = batch_rate(n, args.duration, record=False, shift=n)
+        rate = (max(batch_rate(n, dur[k], shift=k * n) for k in range(reps))
+                if n <= 1000 else None)  # fmt: skip
+        bare = max(batch_rate(n, dur[k], record=False, shift=(reps + k) * n) for k in range(reps))
         mem = batch_memory(min(n, 100), args.duration)
         shown = rate if rate is not None else bare
         vs_mj = f"{shown / mj:8.1f}" if mj else "     n/a"
@@ -198,7 +206,7 @@ def main() -> None:
                      "recorded_peak_memory_per_case_kB_n_le_100": round(mem / 1e3, 2)})  # fmt: skip
     again = None
     if 1 in sizes:  # a second case of the same cycle: its reference from the store
-        again = batch_rate(1, args.duration, shift=7)
+        again = max(batch_rate(1, args.duration, shift=7 + k) for k in range(3))
         print(f"N = 1, a second case of the same cycle: {again:.1f} robot-s per wall-s "
               f"({again / single:.1f} x single)")  # fmt: skip
     print("memory per case without recording (metrics accumulated in the loop, all read):")
