@@ -1040,13 +1040,12 @@ def study_batch_speed() -> str:
             "",
         ],
     ]
-    status = ", ".join(f"{v} {k}" for k, v in sorted(data["whole_spec_rows_by_status"].items()))
+    counts = data["whole_spec_rows_by_status"]
+    status = ", ".join(f"{counts.get(k, 0)} {k}" for k in ("ok", "diverged", "error"))
     return (
         _table(["", "wall time", "a case"], rows)
-        + f"\n{n} cases, {data['whole_spec_robot_time_s']:g} s of robot time ({status}). "
-        f"On the sample, the batch took {data['sample_batch_wall_s']:.1f} s "
-        f"({data['sample_per_case_over_batch']:.1f} times less than the per-case path, the "
-        "pool's start included) and the two paths' metrics differ by at most "
+        + f"\n{n} cases, {data['whole_spec_robot_time_s']:g} s of robot time ({status}); on "
+        "the sample, the two paths' metrics differ by at most "
         f"{data['largest_relative_metric_difference']:.1e} relative.\n" + _made_by("bench_studies")
     )
 
@@ -1076,6 +1075,7 @@ def kernel_cost() -> str:
         )
     return (
         _table(["operation", "us a state"], rows)
+        + "\n"
         + "\n".join(lines)
         + "\n"
         + _made_by("bench_batch_kernels")
