@@ -189,15 +189,38 @@ def jacobian_derivative(
     return _out(_derivative(jx, jq, da, dda, dqb, dq), single)
 
 
+def _inverse3(a: Array) -> Array:
+    """The inverses (N, 3, 3) of N 3 x 3 matrices, their adjugates over their determinants
+    (a batched LAPACK solve costs about ten times more on 3 x 3 blocks; the callers have
+    checked the matrices away from singular, :func:`_check_singular`)."""
+    a00, a01, a02 = a[:, 0, 0], a[:, 0, 1], a[:, 0, 2]
+    a10, a11, a12 = a[:, 1, 0], a[:, 1, 1], a[:, 1, 2]
+    a20, a21, a22 = a[:, 2, 0], a[:, 2, 1], a[:, 2, 2]
+    adj = np.empty_like(a)
+    adj[:, 0, 0] = a11 * a22 - a12 * a21
+    adj[:, 0, 1] = a02 * a21 - a01 * a22
+    adj[:, 0, 2] = a01 * a12 - a02 * a11
+    adj[:, 1, 0] = a12 * a20 - a10 * a22
+    adj[:, 1, 1] = a00 * a22 - a02 * a20
+    adj[:, 1, 2] = a02 * a10 - a00 * a12
+    adj[:, 2, 0] = a10 * a21 - a11 * a20
+    adj[:, 2, 1] = a01 * a20 - a00 * a21
+    adj[:, 2, 2] = a00 * a11 - a01 * a10
+    det = a00 * adj[:, 0, 0] + a01 * adj[:, 1, 0] + a02 * adj[:, 2, 0]
+    out: Array = adj / det[:, None, None]
+    return out
+
+
 def _derivative(jx: Array, jq: Array, da: Array, dda: Array, dqb: Array, dq: ArrayLike) -> Array:
     """dJ/dt (N, 3, 3) from the Jacobian's parts (:func:`jacobian_derivative`)."""
-    with np.errstate(over="ignore", invalid="ignore"):
-        jac = np.linalg.solve(jx, jq[:, :, None] * np.eye(3)[None])
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        inv = _inverse3(jx)
+        jac = inv * jq[:, None, :]
         xdot = np.einsum("nij,nj->ni", jac, dqb)
         dn = xdot[:, None, :] - da * dqb[:, :, None]
         djq = np.einsum("nij,nij->ni", dn, da) + np.einsum("nij,nij->ni", jx, dda) * dqb
         rhs = djq[:, :, None] * np.eye(3)[None] - dn @ jac
-        out = np.linalg.solve(jx, rhs) if np.isfinite(rhs).all() else rhs
+        out = inv @ rhs
     return finite_result(out, "dq", dq, "dJ/dt")
 
 

@@ -354,3 +354,17 @@ def test_reachability_options_are_checked() -> None:
     for kwargs in ({"margin": -0.1}, {"margin": 1.0}, {"joint_margin": -0.1}, {"margin": "x"}):
         with pytest.raises(InvalidParameterError):
             kin.is_reachable([0.0, 0.0, -0.6], **kwargs)  # type: ignore[arg-type]
+
+
+def test_the_batched_3x3_inverse_is_numpy_s() -> None:
+    """jacobians._inverse3 (the adjugate over the determinant, dJ/dt's two solves) equals
+    numpy's inverse on well-conditioned matrices, the Jacobians' own among them."""
+    from delta_pin.robot import jacobians
+
+    rng = np.random.default_rng(11)
+    a = rng.normal(size=(500, 3, 3)) + 3.0 * np.eye(3)
+    q = rng.uniform(0.1, 0.7, (200, 3))
+    n_i, _, _ = jacobians._geometry(q, kin.forward_kinematics(q), DeltaParameters.paper())
+    for m in (a, n_i):
+        got, want = jacobians._inverse3(m), np.linalg.inv(m)
+        assert np.allclose(got, want, rtol=1e-12, atol=1e-12 * np.abs(want).max())
