@@ -9,8 +9,8 @@ targets are stated in.
 
 The cases differ (payload 0.5 to 1.5 kg, the BSNN's input scale 80 to 120), so the batch
 cannot share work between them. Each rate is the best of a few runs on new cases (three up
-to N = 100, two at N = 1000; the machine is shared). ``--duration`` s of the default cycle
-each (default 2).
+to N = 100, two at N = 1000; the machine is shared), the single-case loop's and its floor's
+the best of three. ``--duration`` s of the default cycle each (default 2).
 
 N = 1 is measured twice: the first case of its cycle (its reference sampled: what one case
 costs) and a second case of the same cycle (the reference from the process's store, as
@@ -25,6 +25,7 @@ from, by scripts/tables.py)
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shutil
 import subprocess
@@ -101,21 +102,23 @@ def single_rate(duration: float) -> tuple[float, float]:
     warm = build_run(cfg)  # the compiled single path loaded (or compiled) before the clock
     run_closed_loop(warm.plant, warm.controller, warm.trajectory, warm.scenario,
                     warm.control_dt, duration=0.02)  # fmt: skip
-    parts = build_run(cfg)
-    t0 = time.perf_counter()
-    res = run_closed_loop(parts.plant, parts.controller, parts.trajectory, parts.scenario,
-                          parts.control_dt, duration=duration)  # fmt: skip
-    wall = time.perf_counter() - t0
-    plant = parts.plant
-    m, d = plant.model, plant.data
-    cms, cds, prox = plant.constraint_models, plant.constraint_datas, plant.proximal
-    q, v, tau = plant.q.copy(), plant.v.copy(), np.zeros(m.nv)
-    calls = 4 * (len(res) - 1)  # RK4: four calls a period at 1 ms
-    cd = pin.constraintDynamics
-    t0 = time.perf_counter()
-    for _ in range(calls):
-        cd(m, d, q, v, tau, cms, cds, prox)
-    floor = time.perf_counter() - t0
+    wall = floor = math.inf
+    for _ in range(3):  # best of three, as the batch's rates
+        parts = build_run(cfg)
+        t0 = time.perf_counter()
+        res = run_closed_loop(parts.plant, parts.controller, parts.trajectory, parts.scenario,
+                              parts.control_dt, duration=duration)  # fmt: skip
+        wall = min(wall, time.perf_counter() - t0)
+        plant = parts.plant
+        m, d = plant.model, plant.data
+        cms, cds, prox = plant.constraint_models, plant.constraint_datas, plant.proximal
+        q, v, tau = plant.q.copy(), plant.v.copy(), np.zeros(m.nv)
+        calls = 4 * (len(res) - 1)  # RK4: four calls a period at 1 ms
+        cd = pin.constraintDynamics
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            cd(m, d, q, v, tau, cms, cds, prox)
+        floor = min(floor, time.perf_counter() - t0)
     return duration / wall, duration / floor
 
 
