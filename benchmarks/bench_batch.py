@@ -193,11 +193,11 @@ def main() -> None:
         # input scales), and at N = 1 a new reference too (a duration 1 ms longer each time:
         # another reference to sample, as the first case of a cycle has)
         reps = 3 if n <= 100 else 2 if n <= 1000 else 1
-        dur = [args.duration + (1e-3 * k if n == 1 else 0.0) for k in range(reps)]
+        dur = [args.duration + (1e-3 * k if n == 1 else 0.0) for k in range(2 * reps)]
         # every signal of N > 1000 cases recorded would not fit (about 0.5 MB a case)
         rate = (max(batch_rate(n, dur[k], shift=k * n) for k in range(reps))
                 if n <= 1000 else None)  # fmt: skip
-        bare = max(batch_rate(n, dur[k], record=False, shift=(reps + k) * n) for k in range(reps))
+        bare = max(batch_rate(n, dur[k], record=False, shift=k * n) for k in range(reps, 2 * reps))
         mem = batch_memory(min(n, 100), args.duration)
         shown = rate if rate is not None else bare
         vs_mj = f"{shown / mj:8.1f}" if mj else "     n/a"
