@@ -94,7 +94,7 @@ def _body(
 
 def _empty(robot: np.ndarray, o: int) -> bool:
     """The body at ``o`` has no mass and no inertia."""
-    empty = robot[o] == 0.0
+    empty: bool = robot[o] == 0.0
     for t in range(9):
         empty = empty and robot[o + 4 + t] == 0.0
     return empty
@@ -104,7 +104,7 @@ def _axial(robot: np.ndarray, o: int) -> bool:
     """The body at ``o`` (a rod pair, its frame's z axis along the rods) has mass, its centre
     of mass on its z axis and an inertia diag(I_t, I_t, I_a) in its frame: the URDF's solid
     cylinders, whose terms :func:`_axial_body` sums without the frame."""
-    return (
+    axial: bool = (
         robot[o] != 0.0
         and robot[o + 1] == 0.0
         and robot[o + 2] == 0.0
@@ -116,6 +116,7 @@ def _axial(robot: np.ndarray, o: int) -> bool:
         and robot[o + 11] == 0.0
         and robot[o + 4] == robot[o + 8]
     )
+    return axial
 
 
 def _axial_body(
