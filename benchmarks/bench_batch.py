@@ -9,8 +9,8 @@ targets are stated in.
 
 The cases differ (payload 0.5 to 1.5 kg, the BSNN's input scale 80 to 120), so the batch
 cannot share work between them. Each rate is the best of a few runs on new cases (three up
-to N = 100, two at N = 1000; the machine is shared), the single-case loop's and its floor's
-the best of three. ``--duration`` s of the default cycle each (default 2).
+to N = 100, two at N = 1000, one beyond; the machine is shared), the single-case loop's and
+its floor's the best of three. ``--duration`` s of the default cycle each (default 2).
 
 N = 1 is measured twice: the first case of its cycle (its reference sampled: what one case
 costs) and a second case of the same cycle (the reference from the process's store, as

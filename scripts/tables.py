@@ -1015,7 +1015,6 @@ def cycle_scaling() -> str:
     return _table(header, rows) + _made_by("agreements")
 
 
-#: Every table, by the name its markers carry.
 def study_batch_speed() -> str:
     """``bench_studies.py --full --json``: a study's whole spec on the batch engine against a
     sample of its cases on the per-case path, in one run."""
@@ -1082,6 +1081,7 @@ def kernel_cost() -> str:
     )
 
 
+#: Every table, by the name its markers carry.
 TABLES: dict[str, Callable[[], str]] = {
     "plants": plants,
     "controllers": controllers_table,

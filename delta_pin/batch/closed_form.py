@@ -220,8 +220,9 @@ def forward_dynamics(
     x_out: np.ndarray,
 ) -> int:
     """ddq = M^-1 (tau - C dq - G) [rad/s^2] (3,) under motor torques tau [N m] (3,), by the
-    adjugate of M over its determinant, into ``ddq_out``; the platform centre X [m] into
-    ``x_out``; the status (NaN on failure, or where det M <= 0)."""
+        adjugate of M over its determinant, into ``ddq_out``; the platform centre X [m] into
+        ``x_out``; the status (NaN on failure; NaN and the status OK where M is not positive
+    definite, which no physical robot's is)."""
     m = np.empty((3, 3))
     b, g = np.empty(3), np.empty(3)
     return forward_dynamics_into(robot, q, dq, tau, ddq_out, x_out, m, b, g)
@@ -261,7 +262,7 @@ def forward_dynamics_into(
     a12 = m01 * m02 - m00 * m12
     a22 = m00 * m11 - m01 * m01
     det = m00 * a00 + m01 * a01 + m02 * a02
-    if not det > 0.0:  # not positive definite (a model no physical robot has)
+    if not (m00 > 0.0 and a22 > 0.0 and det > 0.0):  # not positive definite (Sylvester)
         ddq_out[0], ddq_out[1], ddq_out[2] = math.nan, math.nan, math.nan
         return status
     rd = 1.0 / det

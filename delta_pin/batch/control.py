@@ -119,9 +119,11 @@ def controller_arrays(controller: Any) -> ControllerArrays:
         state = np.zeros((3, net.n_basis))  # reset(): the run starts from it
         knots = np.array(net.knots, dtype=np.float64)
         st, ih, cf, act = pieces(net.knots, net.order)
-        start, inv_h = np.asarray(st, dtype=np.float64), np.asarray(ih, dtype=np.float64)
+        # copies: the shared tables are read-only, and numba types a read-only array apart
+        # (every PD + BSNN case would compile a run_loop of its own)
+        start, inv_h = np.array(st, dtype=np.float64), np.array(ih, dtype=np.float64)
         coef = np.ascontiguousarray(np.asarray(cf, dtype=np.float64)[:, ::-1, :].transpose(0, 2, 1))
-        active = np.asarray(act, dtype=np.int64)
+        active = np.array(act, dtype=np.int64)
     state = np.array(state, dtype=np.float64)
     return ControllerArrays(KINDS[name], gains, state, knots, start, inv_h, coef, active, model)
 

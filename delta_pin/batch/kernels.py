@@ -6,8 +6,9 @@ from a copy of itself whose globals see the compiled helpers (and ``numba.prange
 batch loops, ``parallel=True``), so the source is written once. ``error_model="numpy"``: a
 division is IEEE (no zero check; about 20 % faster): the kernels divide only by quantities
 their status checks keep away from zero (the sphere distances, det J_x, and c2 = cos theta_2,
-which the serial check bounds), so on every state they return OK for, the twin, which would
-raise ZeroDivisionError instead, computes the same bits.
+which the serial check bounds) or test first (det M in the forward dynamics), so on every
+state they return OK for, the twin, which would raise ZeroDivisionError instead, computes
+the same bits.
 
 Compiled code is cached on disk (numba's ``__pycache__`` beside each source file, or
 ``NUMBA_CACHE_DIR``), keyed on the function's source and the argument types (a C-contiguous
@@ -49,7 +50,17 @@ except ImportError as _exc:  # numba missing: the sweeps fall back (docs/install
     raise OptionalDependencyError(
         "numba", "the compiled batch engine", "pip install numba"
     ) from _exc
-from . import bodies, chain_kinematics, control, loop, model_based, passive, simplified, summary
+from . import (
+    bodies,
+    chain_kinematics,
+    control,
+    layout,
+    loop,
+    model_based,
+    passive,
+    simplified,
+    summary,
+)
 from . import closed_form as cf
 
 __all__ = [
@@ -104,8 +115,8 @@ def _sources_digest() -> str:
     import hashlib
 
     h = hashlib.sha256()
-    for mod in (chain_kinematics, bodies, cf, control, loop, model_based, passive, simplified,
-                summary):  # fmt: skip
+    for mod in (layout, chain_kinematics, bodies, cf, control, loop, model_based, passive,
+                simplified, summary):  # fmt: skip
         h.update(Path(mod.__file__ or "").read_bytes())
     h.update(Path(__file__).read_bytes())
     return h.hexdigest()[:12]

@@ -128,3 +128,18 @@ def test_other_controllers_are_refused_by_name() -> None:
 
     with pytest.raises(InvalidParameterError):
         control.controller_arrays(Mine())
+
+
+def test_the_network_tables_are_writable_copies_of_the_shared_pieces() -> None:
+    """controllers.bspline.pieces shares read-only tables between networks; the batch gets
+    writable copies (numba types a read-only array apart: every PD + BSNN case would compile
+    its own run_loop), equal to them."""
+    from controllers.bspline import pieces
+
+    ctrl = controllers.make_controller("pd-bsnn")
+    arr = control.controller_arrays(ctrl)
+    st, ih, _, act = pieces(ctrl.network.knots, ctrl.network.order)
+    for got, shared in ((arr.start, st), (arr.inv_h, ih), (arr.active, act)):
+        assert got.flags.writeable and got.flags.c_contiguous and got is not shared
+        assert np.array_equal(got, shared)
+    assert arr.coef.flags.writeable and arr.knots.flags.writeable

@@ -578,3 +578,19 @@ def test_the_axial_rods_shortcut_equals_the_general_body(mass_model: str) -> Non
         if len(outs) == 2:
             worst = max(worst, float(np.max(np.abs(outs[0] - outs[1])) / np.max(np.abs(outs[1]))))
     assert worst <= 1e-14, worst
+
+
+def test_a_mass_matrix_that_is_not_positive_definite_gives_nan() -> None:
+    """Two motors' armature made negative: M has two negative eigenvalues and a positive
+    determinant; the forward dynamics return NaN (Sylvester's leading minors), not a finite
+    acceleration."""
+    robot = robot_array().copy()
+    robot[cf.ARMATURE_AT] = robot[cf.ARMATURE_AT + 1] = -10.0
+    q, dq, tau = np.array([0.3, 0.4, 0.5]), np.zeros(3), np.zeros(3)
+    m, b, g, x = np.empty((3, 3)), np.empty(3), np.empty(3), np.empty(3)
+    assert kn.dynamics(robot, q, dq, m, b, g, x) == OK
+    assert np.linalg.det(m) > 0.0 and (np.linalg.eigvalsh(m) < 0.0).sum() == 2
+    ddq = np.empty(3)
+    for fd in (kn.forward_dynamics, cf.forward_dynamics):
+        assert fd(robot, q, dq, tau, ddq, x) == OK
+        assert np.isnan(ddq).all()
