@@ -115,10 +115,17 @@ def test_an_interrupt_at_any_moment_leaves_only_complete_files(
     proc = subprocess.Popen(
         [sys.executable, "-c", _WRITER, str(tmp_path)], stdout=subprocess.PIPE, text=True
     )
-    assert proc.stdout is not None and proc.stdout.readline().strip() == "ready"
-    time.sleep(delay)
-    os.kill(proc.pid, sig)
-    proc.wait(timeout=30)
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "ready"
+        time.sleep(delay)
+        os.kill(proc.pid, sig)
+        proc.wait(timeout=30)
+    finally:  # a writer that outlived the signal must not run on after the test
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        assert proc.stdout is not None
+        proc.stdout.close()
     assert proc.returncode != 0
     leftovers = [p.name for p in tmp_path.rglob("*") if p.name.startswith(".")]
     assert leftovers == []
