@@ -399,12 +399,14 @@ def run_loop(
     for i in prange(n_rob):
         scratch = np.zeros((44, 3))  # the robot's state, readings, errors, torques, work
         scratch[0] = q0[i]  # the true angles (row 1, the velocities: zeros)
+        # np.int64: numba types i as int64 first, then as the parallel loop's uint64 (and
+        # would compile _run_one's whole tree twice, tests/batch/test_kernels.py)
         _run_one(
-            i, scratch, plant_kind, robots, plants, q0, ref_q, ref_dq, ref_of, n_periods, on,
-            dt, substeps, limit, fric, q_range, max_error, resolution, noisy, noise_q,
-            noise_dq, kind, gains, state, knots, start, inv_h, coef, active, rec_q, rec_qt,
-            rec_dq, rec_tau, rec_x, rec_terms, status, n_done, q_end, t_end, ref_ddq, model,
-            summary, ref_x, win, n_win, acc,
+            np.int64(i), scratch, plant_kind, robots, plants, q0, ref_q, ref_dq, ref_of,
+            n_periods, on, dt, substeps, limit, fric, q_range, max_error, resolution, noisy,
+            noise_q, noise_dq, kind, gains, state, knots, start, inv_h, coef, active, rec_q,
+            rec_qt, rec_dq, rec_tau, rec_x, rec_terms, status, n_done, q_end, t_end, ref_ddq,
+            model, summary, ref_x, win, n_win, acc,
         )  # fmt: skip
 
 
@@ -474,13 +476,15 @@ def _run_one(
     robot = robots[i, side]
     pa = plants[i, side]
     lim2 = max_error[i] * max_error[i]
-    frictional = False
-    for j in (0, 1, 2, 3, 4, 5, 7):
+    # typed bool and int64 from the start, not as literals (a call typed with a literal
+    # argument compiles its callee once more: tests/batch/test_kernels.py)
+    frictional = fric[i, 0] != 0.0
+    for j in (1, 2, 3, 4, 5, 7):
         if fric[i, j] != 0.0:
             frictional = True
     code = RUNNING
     t_plant, t_fail = 0.0, -1.0
-    k = 0
+    k = np.int64(0)
     while k < n:
         for j in range(3):
             qm[j], dqm[j] = q[j], dq[j]

@@ -521,6 +521,51 @@ def test_the_first_compile_is_announced_once_and_a_cached_run_is_silent(tmp_path
     assert first.stdout == second.stdout
 
 
+_COMPILES = """
+import collections, json
+from numba.core import event, types
+seen = collections.Counter()
+
+class Count(event.Listener):
+    def on_start(self, ev):
+        f = ev.data["dispatcher"].py_func
+        if f.__module__.startswith("delta_pin"):
+            sig = tuple(str(types.unliteral(a)).replace("uint64", "int64")
+                        for a in ev.data["args"])
+            seen[f.__name__, sig] += 1
+
+    def on_end(self, ev):
+        pass
+
+event.register("numba:compile", Count())
+from delta_pin.batch.engine import run_batch
+from delta_pin.sim.config import RunConfig
+cases = [RunConfig(plant="full", controller="pd-bsnn", duration_s=0.01),
+         RunConfig(plant="simplified", controller="computed-torque", duration_s=0.01)]
+run_batch(cases)
+run_batch(cases, record=False)
+print(json.dumps(sorted({name for (name, _), n in seen.items() if n > 1})))
+"""
+
+
+@pytest.mark.slow
+def test_a_first_use_compiles_each_kernel_once_per_signature(tmp_path: Path) -> None:
+    """In a process with an empty cache, no kernel of ours is compiled twice for what is one
+    signature once its literals are widened: a helper first typed with a literal argument
+    (``k = 0``, ``frictional = False``) or with the parallel loop's unsigned index, then
+    again with the variable's final type, compiled the run loop's whole tree twice (eight
+    seconds of a 38 s first use). ``_column`` is specialised on its literal column index
+    on purpose. The compile message is written once."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(ROOT)}
+    out = subprocess.run([sys.executable, "-c", _COMPILES], capture_output=True, text=True,
+                         env=env, cwd=ROOT, check=True, timeout=900)  # fmt: skip
+    import json
+
+    twice = set(json.loads(out.stdout.strip().splitlines()[-1])) - {"_column"}
+    assert not twice, twice
+    assert out.stderr.count(kn.COMPILE_MESSAGE) == 1, out.stderr
+
+
 @pytest.mark.parametrize("name", list(ROBOTS))
 def test_the_passive_joints_damping_is_pinocchio_s_passive_velocity_map(name: str) -> None:
     """D(q) = G_p^T G_p of the passive joints (elbows and platform slides) against
