@@ -14,6 +14,8 @@ import sys
 import timeit
 from pathlib import Path
 
+import numpy as np
+
 from delta_pin import kinematics as kin
 
 
@@ -44,11 +46,27 @@ def main() -> None:
         ),
         (f"Jacobian, vectorised over {args.points}", best(lambda: kin.jacobian(q), 1, 3) / len(x)),
     ]
+    # a trajectory's joint reference: IK, dq/dt, d2q/dt2 of Cartesian samples (2000: a
+    # two-second case at 1 kHz), chain by chain against IK then joint_rates (3 x 3 inverses)
+    rng = np.random.default_rng(0)
+    xs, xd, xdd = x[:2000], rng.normal(0, 1.5, (2000, 3)), rng.normal(0, 40.0, (2000, 3))
+
+    def ik_then_rates() -> object:
+        return kin.joint_rates(kin.inverse_kinematics(xs), xd, xdd)
+
+    rows += [
+        (
+            "joint reference, 2000 samples",
+            best(lambda: kin.joint_reference(xs, xd, xdd), 1, 20) / 2000,
+        ),
+        ("IK then joint_rates, 2000 samples", best(ik_then_rates, 1, 20) / 2000),
+    ]
     print(f"{'operation':45s} {'us/point':>10s}")
     for name, seconds in rows:
         print(f"{name:45s} {seconds * 1e6:10.3f}")
     ik, fk = rows[0][1] / rows[4][1], rows[1][1] / rows[5][1]
-    print(f"vectorised speed-up, IK: {ik:.0f}x, FK: {fk:.0f}x")
+    print(f"vectorised speed-up, IK: {ik:.0f}x, FK: {fk:.0f}x; the joint reference "
+          f"{rows[8][1] / rows[7][1]:.1f}x faster than IK then joint_rates")  # fmt: skip
     if args.json:
         sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "scripts"))
         from results_file import write_results
@@ -62,6 +80,10 @@ def main() -> None:
                 "vectorised_us_per_point": us[5],
             },
             "jacobian": {"one_point_us": us[3], "vectorised_us_per_point": us[6]},
+            "joint_reference_2000_samples": {
+                "us_per_sample": us[7],
+                "ik_then_joint_rates_us_per_sample": us[8],
+            },
         }
         write_results(
             args.json,

@@ -44,6 +44,7 @@ from .positions import (
     is_reachable,
     reachability,
 )
+from .reference import joint_reference
 from .sampling import sample_workspace
 
 __all__ = [
@@ -62,6 +63,7 @@ __all__ = [
     "joint_velocity",
     "joint_acceleration",
     "joint_rates",
+    "joint_reference",
     "reachability",
     "is_reachable",
     "sample_workspace",

@@ -17,8 +17,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..defaults import CONTROL_DT_S
 from ..errors import DefaultCycleError, WorkspaceViolationError, shown
-from ..robot import kinematics
 from ..robot.parameters import DeltaParameters, as_params, workspace_scale
+from ..robot.reference import joint_reference
 from ..typing import Array, Point
 from ..validation import allocation, non_negative, positive, samples
 from .fileformat import CycleSpec, cycle_dict, decode, parse_cycle
@@ -280,14 +280,13 @@ class CartesianTrajectory:
         """Joint references q_d [rad], dq_d [rad/s], ddq_d [rad/s^2] at time(s) t [s].
 
         q_d = IK(X), dq_d = J^-1 dX/dt, ddq_d = J^-1 (d2X/dt2 - dJ/dt dq_d) (Eq. 11
-        inverted) with the analytic Jacobian; (3,) each for a scalar t, else (N, 3).
+        inverted), chain by chain (:func:`~delta_pin.robot.reference.joint_reference`);
+        (3,) each for a scalar t, else (N, 3).
         """
         return self._joints(*self.sample(t))
 
     def _joints(self, x: Array, dx: Array, ddx: Array) -> tuple[Array, Array, Array]:
-        q = kinematics.inverse_kinematics(x, self.params)
-        dq, ddq = kinematics.joint_rates(q, dx, ddx, self.params)
-        return q, dq, ddq
+        return joint_reference(x, dx, ddx, self.params)
 
     def time_grid(
         self, dt: float = CONTROL_DT_S, t_end: float | None = None, *, max_bytes: int | None = None

@@ -118,13 +118,19 @@ def test_joint_rates_are_velocity_then_acceleration_to_the_bit(points: np.ndarra
     assert np.array_equal(many[0], kin.joint_velocity(q, xd[0]))
 
 
-def test_joint_rates_refuse_what_the_two_calls_refuse() -> None:
+def _serial_boundary() -> np.ndarray:
+    """The workspace's boundary along a ray (bisection): a serial singularity."""
     d = np.array([1.0, 0.0, -0.8]) / np.linalg.norm([1.0, 0.0, -0.8])
     lo, hi = 0.3, 2.0
-    for _ in range(80):  # the workspace's boundary along a ray: a serial singularity
+    for _ in range(80):
         mid = 0.5 * (lo + hi)
         lo, hi = (mid, hi) if (kin.reachability(mid * d) <= 0).all() else (lo, mid)
-    q = np.stack([kin.inverse_kinematics([0.05, 0.0, -0.6]), kin.inverse_kinematics(lo * d)])
+    return np.asarray(lo * d)
+
+
+def test_joint_rates_refuse_what_the_two_calls_refuse() -> None:
+    edge = _serial_boundary()
+    q = np.stack([kin.inverse_kinematics([0.05, 0.0, -0.6]), kin.inverse_kinematics(edge)])
     with pytest.raises(SingularityError) as info:
         kin.joint_rates(q, np.zeros((2, 3)), np.zeros((2, 3)))
     assert info.value.kind == "serial"
@@ -135,6 +141,52 @@ def test_joint_rates_refuse_what_the_two_calls_refuse() -> None:
     with pytest.raises(InvalidInputError) as info:
         kin.joint_rates(q, np.zeros((1, 3)), [[1e308, -1e308, 1e308]])
     assert info.value.name == "xddot"
+
+
+def test_the_joint_reference_is_ik_then_the_joint_rates(points: np.ndarray) -> None:
+    """joint_reference (chain by chain, at the given X) against inverse_kinematics and
+    joint_rates (J^-1, dJ/dt through 3 x 3 inverses), on the paper's robot and another, for
+    a batch, one point and rates broadcast; and d2q/dt2 the central difference of dq/dt
+    along X(t) = X0 + V t + A t^2 / 2."""
+    rng = np.random.default_rng(5)
+    other = DeltaParameters(Rb=0.2, Rp=0.05, L=0.3, l=0.75)
+    for p, x in ((P, points), (other, kin.sample_workspace(300, params=other, seed=2))):
+        xd, xdd = rng.normal(0, 1.5, x.shape), rng.normal(0, 40.0, x.shape)
+        q, dq, ddq = kin.joint_reference(x, xd, xdd, p)
+        q_ik = kin.inverse_kinematics(x, p)
+        dq_j, ddq_j = kin.joint_rates(q_ik, xd, xdd, p)
+        assert np.array_equal(q, q_ik)
+        assert np.abs(dq - dq_j).max() <= 1e-13 * np.abs(dq_j).max()
+        assert np.abs(ddq - ddq_j).max() <= 1e-13 * np.abs(ddq_j).max()
+        one = kin.joint_reference(x[3], xd[3], xdd[3], p)
+        assert all(a.shape == (3,) for a in one)
+        assert np.abs(one[2] - ddq[3]).max() <= 1e-13 * np.abs(ddq[3]).max()
+        shared = kin.joint_reference(x, xd[0], xdd[0], p)
+        assert np.abs(shared[1][5] - kin.joint_reference(x[5], xd[0], xdd[0], p)[1]).max() < 1e-15
+    x0, v, a = points[:50], rng.normal(0, 1.0, (50, 3)), rng.normal(0, 20.0, (50, 3))
+    h = 1e-5
+    _, dq_lo, _ = kin.joint_reference(x0 - v * h + a * h * h / 2, v - a * h, a)
+    _, dq_hi, _ = kin.joint_reference(x0 + v * h + a * h * h / 2, v + a * h, a)
+    _, _, ddq = kin.joint_reference(x0, v, a)
+    assert np.abs((dq_hi - dq_lo) / (2 * h) - ddq).max() <= 1e-6 * np.abs(ddq).max()
+
+
+def test_the_joint_reference_refuses_what_joint_rates_refuses() -> None:
+    x = np.stack([[0.05, 0.0, -0.6], _serial_boundary()])
+    with pytest.raises(SingularityError) as info:
+        kin.joint_reference(x, np.zeros((2, 3)), np.zeros((2, 3)))
+    assert info.value.kind == "serial" and info.value.index == 1
+    with pytest.raises(UnreachablePoseError):
+        kin.joint_reference([0.0, 0.0, 0.1], np.zeros(3), np.zeros(3))
+    with pytest.raises(InvalidInputError) as info:
+        kin.joint_reference(x[:1], [[1e308, 1e308, 1e308]], np.zeros((1, 3)))
+    assert info.value.name == "xdot"
+    with pytest.raises(InvalidInputError) as info:
+        kin.joint_reference(x[:1], np.zeros((1, 3)), [[1e308, -1e308, 1e308]])
+    assert info.value.name == "xddot"
+    with pytest.raises(InvalidInputError) as info:
+        kin.joint_reference(x, np.zeros((3, 3)), np.zeros((2, 3)))
+    assert info.value.name == "xdot"
 
 
 @settings(max_examples=300, deadline=None)

@@ -83,6 +83,13 @@ def test_velocity_functions(q: Any, rate: Any, other: Any) -> None:
 
 
 @SETTINGS
+@given(x=positions, rate=vectors(3), other=vectors(3))
+def test_the_joint_reference(x: Any, rate: Any, other: Any) -> None:
+    call(kin.joint_reference, x, rate, other)
+    call(kin.joint_reference, x, np.zeros(3), rate, P)
+
+
+@SETTINGS
 @given(x=positions, margin=scalars(), joint_margin=scalars())
 def test_reachability_options(x: Any, margin: Any, joint_margin: Any) -> None:
     call(kin.is_reachable, x, P, margin, 0.0)
