@@ -8,8 +8,9 @@ process with an empty cache), the batch's memory per case and the ratios the iss
 targets are stated in.
 
 The cases differ (payload 0.5 to 1.5 kg, the BSNN's input scale 80 to 120), so the batch
-cannot share work between them. Each rate is the best of a few runs on new cases (three up
-to N = 100, two at N = 1000, one beyond; the machine is shared), the single-case loop's and
+cannot share work between them. Each rate is the best of a few runs on new cases (seven at
+N = 1, three up to N = 100, two at N = 1000, one beyond; the machine is shared: a run of
+N = 1 takes about 10 ms, as long as a pause of the host), the single-case loop's and
 its floor's the best of three. ``--duration`` s of the default cycle each (default 2).
 
 N = 1 is measured twice: the first case of its cycle (its reference sampled: what one case
@@ -192,7 +193,8 @@ def main() -> None:
         # best of a few runs (the machine is shared); each run new cases (new payloads and
         # input scales), and at N = 1 a new reference too (a duration 1 ms longer each time:
         # another reference to sample, as the first case of a cycle has)
-        reps = 3 if n <= 100 else 2 if n <= 1000 else 1
+        # (N = 1: seven, each about 10 ms, as short as a pause of the shared host)
+        reps = 7 if n == 1 else 3 if n <= 100 else 2 if n <= 1000 else 1
         dur = [args.duration + (1e-3 * k if n == 1 else 0.0) for k in range(2 * reps)]
         # every signal of N > 1000 cases recorded would not fit (about 0.5 MB a case)
         rate = (max(batch_rate(n, dur[k], shift=k * n) for k in range(reps))
