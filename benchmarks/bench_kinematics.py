@@ -48,18 +48,19 @@ def main() -> None:
     ]
     # a trajectory's joint reference: IK, dq/dt, d2q/dt2 of Cartesian samples (2000: a
     # two-second case at 1 kHz), chain by chain against IK then joint_rates (3 x 3 inverses)
+    m = min(2000, len(x))
     rng = np.random.default_rng(0)
-    xs, xd, xdd = x[:2000], rng.normal(0, 1.5, (2000, 3)), rng.normal(0, 40.0, (2000, 3))
+    xs, xd, xdd = x[:m], rng.normal(0, 1.5, (m, 3)), rng.normal(0, 40.0, (m, 3))
 
     def ik_then_rates() -> object:
         return kin.joint_rates(kin.inverse_kinematics(xs), xd, xdd)
 
     rows += [
         (
-            "joint reference, 2000 samples",
-            best(lambda: kin.joint_reference(xs, xd, xdd), 1, 20) / 2000,
+            f"joint reference, {m} samples",
+            best(lambda: kin.joint_reference(xs, xd, xdd), 1, 20) / m,
         ),
-        ("IK then joint_rates, 2000 samples", best(ik_then_rates, 1, 20) / 2000),
+        (f"IK then joint_rates, {m} samples", best(ik_then_rates, 1, 20) / m),
     ]
     print(f"{'operation':45s} {'us/point':>10s}")
     for name, seconds in rows:
@@ -80,7 +81,8 @@ def main() -> None:
                 "vectorised_us_per_point": us[5],
             },
             "jacobian": {"one_point_us": us[3], "vectorised_us_per_point": us[6]},
-            "joint_reference_2000_samples": {
+            "joint_reference": {
+                "samples": m,
                 "us_per_sample": us[7],
                 "ik_then_joint_rates_us_per_sample": us[8],
             },

@@ -590,13 +590,20 @@ def kinematics_cost() -> str:
     ]
     lean = ops["forward_kinematics"]["one_point_lean_float_path_us"]
     rows.append(["forward kinematics, `forward_kinematics_one` (floats)", f"{lean:.2g}", ""])
-    ref = ops["joint_reference_2000_samples"]
-    rows.append(["joint reference (`joint_reference`: IK, dq/dt, d2q/dt2), 2000 samples", "",
-                 f"{ref['us_per_sample']:.2g}"])  # fmt: skip
-    rows.append(["IK then `joint_rates`, 2000 samples", "",
-                 f"{ref['ik_then_joint_rates_us_per_sample']:.2g}"])  # fmt: skip
-    header = ["operation", "one point [us]", f"vectorised over {data['points']:g} points [us]"]
-    return _table(header, rows) + _made_by("bench_kinematics")
+    ref = ops["joint_reference"]
+    table = _table(
+        ["operation", "one point [us]", f"vectorised over {data['points']:g} points [us]"], rows
+    )
+    samples = ref["samples"]
+    table += "\n" + _table(
+        ["a reference's joints: q, dq/dt, d2q/dt2", f"over {samples:g} samples [us a sample]"],
+        [
+            ["`joint_reference` (chain by chain)", f"{ref['us_per_sample']:.2g}"],
+            ["`inverse_kinematics` then `joint_rates`",
+             f"{ref['ik_then_joint_rates_us_per_sample']:.2g}"],
+        ],
+    )  # fmt: skip
+    return table + _made_by("bench_kinematics")
 
 
 def plant_cost() -> str:

@@ -91,8 +91,8 @@ COMPILE_MESSAGE = "delta-pin: compiling the batch kernels (first use, cached on 
 _BORROWING: dict[str, frozenset[str]] = {
     cf.__name__: frozenset({"dynamics", "forward_dynamics_into", "position_into"}),
     passive.__name__: frozenset(passive.HELPERS),
-    loop.__name__: frozenset({"friction_torque", "_acc", "full_rk4", "full_step",
-                              "simplified_code", "plant_period", "_run_one"}),
+    loop.__name__: frozenset({"friction_torque", "frictional_row", "_acc", "full_rk4",
+                              "full_step", "simplified_code", "plant_period", "_run_one"}),
     control.__name__: frozenset(control.HELPERS),
     model_based.__name__: frozenset(model_based.HELPERS),
     summary.__name__: frozenset({"accumulate"}),

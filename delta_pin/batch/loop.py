@@ -79,6 +79,17 @@ def friction_torque(fric: np.ndarray, dq: np.ndarray, out: np.ndarray) -> None:
         out[j] = -fric[j] * w - fric[3 + j] * math.tanh(w / s)
 
 
+def frictional_row(fric: np.ndarray) -> bool:
+    """Whether a friction row (8,) (:func:`run_loop`'s ``fric[i]``) has a term: a motor's
+    viscous or Coulomb coefficient, or the passive joints' viscous one (index 6 is the
+    smoothing velocity). Typed ``bool`` at its callers from the start: a local first bound
+    to the literal ``False`` had every callee it was passed to compiled once more for
+    ``Literal[bool](False)`` (tests/batch/test_kernels.py)."""
+    active: bool = (fric[0] != 0.0 or fric[1] != 0.0 or fric[2] != 0.0 or fric[3] != 0.0
+                    or fric[4] != 0.0 or fric[5] != 0.0 or fric[7] != 0.0)  # fmt: skip
+    return active
+
+
 def _acc(
     robot: np.ndarray,
     q: np.ndarray,
@@ -290,10 +301,7 @@ def advance(
             continue
         side = loaded[i]
         out9 = np.empty(9)
-        frictional = False
-        for j in (0, 1, 2, 3, 4, 5, 7):
-            if fric[i, j] != 0.0:
-                frictional = True
+        frictional = frictional_row(fric[i])
         code, t, t_fail = plant_period(
             plant_kind, robots[i, side], plants[i, side], q[i], dq[i], tau[i], substeps[i],
             limit[i], fric[i], frictional, dt[i], q_range[i, 0], q_range[i, 1],
@@ -399,8 +407,8 @@ def run_loop(
     for i in prange(n_rob):
         scratch = np.zeros((44, 3))  # the robot's state, readings, errors, torques, work
         scratch[0] = q0[i]  # the true angles (row 1, the velocities: zeros)
-        # np.int64: numba types i as int64 first, then as the parallel loop's uint64 (and
-        # would compile _run_one's whole tree twice, tests/batch/test_kernels.py)
+        # np.int64: numba types i as int64 when it types the loop, then as uint64 in the
+        # parallel body it outlines (and would compile _run_one twice, tests/batch)
         _run_one(
             np.int64(i), scratch, plant_kind, robots, plants, q0, ref_q, ref_dq, ref_of,
             n_periods, on, dt, substeps, limit, fric, q_range, max_error, resolution, noisy,
@@ -476,15 +484,10 @@ def _run_one(
     robot = robots[i, side]
     pa = plants[i, side]
     lim2 = max_error[i] * max_error[i]
-    # typed bool and int64 from the start, not as literals (a call typed with a literal
-    # argument compiles its callee once more: tests/batch/test_kernels.py)
-    frictional = fric[i, 0] != 0.0
-    for j in (1, 2, 3, 4, 5, 7):
-        if fric[i, j] != 0.0:
-            frictional = True
+    frictional = frictional_row(fric[i])
     code = RUNNING
     t_plant, t_fail = 0.0, -1.0
-    k = np.int64(0)
+    k = np.int64(0)  # not the literal 0: accumulate(..., k) would compile for both
     while k < n:
         for j in range(3):
             qm[j], dqm[j] = q[j], dq[j]
@@ -557,6 +560,6 @@ prange = range
 
 #: The functions :mod:`.kernels` compiles, in order (each may call the ones before).
 HELPERS: tuple[str, ...] = (
-    "friction_torque", "_acc", "full_rk4", "full_step", "simplified_code", "plant_period",
-    "_run_one", "positions", "advance", "run_loop",
+    "friction_torque", "frictional_row", "_acc", "full_rk4", "full_step", "simplified_code",
+    "plant_period", "_run_one", "positions", "advance", "run_loop",
 )  # fmt: skip

@@ -14,8 +14,9 @@ the platform ball point is P_i = X + Rp u_i, and each chain closes with
 Every function accepts one point, shape (3,), or a batch, shape (N, 3), and
 returns the matching shape. ``params=None`` means the paper's robot. For finite inputs
 each returns finite numbers or raises a :class:`~delta_pin.errors.DeltaError` naming the
-input: positions (:mod:`.positions`), velocities (:mod:`.jacobians`), sampling
-(:mod:`.sampling`), one state on Python floats (:mod:`.kinematics_one`).
+input: positions (:mod:`.positions`), velocities (:mod:`.jacobians`), a trajectory's joint
+reference (:mod:`.reference`), sampling (:mod:`.sampling`), one state on Python floats
+(:mod:`.kinematics_one`).
 """
 
 from __future__ import annotations

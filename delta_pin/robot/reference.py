@@ -1,5 +1,5 @@
 """The joint reference of Cartesian samples: q = IK(X), dq/dt and d2q/dt2 chain by chain
-(:func:`joint_reference`), the trajectories' joint references and their cost in a run."""
+(:func:`joint_reference`; why chain by chain: docs/kinematics.md)."""
 
 from __future__ import annotations
 
@@ -23,18 +23,17 @@ def joint_reference(
     ``xddot`` one row or one per point.
 
     q is :func:`~delta_pin.robot.positions.inverse_kinematics`'s. Chain by chain, at the
-    given X (not the forward kinematics of q), with n_i = X + Rp u_i - A_i(q_i) and
-    dA_i = dA_i/dq_i: n_i . dX/dt = (n_i . dA_i) dq_i/dt (Eq. 3-4), and once more
-    differentiated (Eq. 11)
+    given X, with n_i = X + Rp u_i - A_i(q_i) and dA_i = dA_i/dq_i:
+    n_i . dX/dt = (n_i . dA_i) dq_i/dt (Eq. 3-4), and once more differentiated (Eq. 11)
 
         (n_i . dA_i) d2q_i/dt2 = n_i . d2X/dt2 + |dX/dt - dA_i dq_i/dt|^2
-                                 - (n_i . d2A_i/dq_i^2) (dq_i/dt)^2,
+                                 - (n_i . d2A_i/dq_i^2) (dq_i/dt)^2:
 
-    the numbers of :func:`~delta_pin.robot.jacobians.joint_rates` (J^-1 dX/dt and
-    J^-1 (d2X/dt2 - dJ/dt dq/dt)) to rounding, without a 3 x 3 inverse. Raises what
-    inverse_kinematics raises, :class:`~delta_pin.errors.SingularityError` at the
-    thresholds of the Jacobians, and :class:`~delta_pin.errors.InvalidInputError` for
-    rates so large that the result overflows."""
+    :func:`~delta_pin.robot.jacobians.joint_rates`' J^-1 dX/dt and
+    J^-1 (d2X/dt2 - dJ/dt dq/dt) at IK(X). Raises what inverse_kinematics raises, an
+    :class:`~delta_pin.errors.InvalidInputError` for rates of the wrong shape or so large
+    that a result overflows (naming the rate), and
+    :class:`~delta_pin.errors.SingularityError` at the Jacobians' thresholds."""
     p = as_params(params)
     xb, single = _as_batch(x, "x")
     qb = inverse_kinematics(xb, p)
@@ -45,18 +44,17 @@ def joint_reference(
     s, c = np.sin(qb), np.cos(qb)
     ni = xb[:, None, :] + (p.Rp - p.Rb - big_l * c)[:, :, None] * u[None]
     ni[:, :, 2] += big_l * s
-    ls = big_l * s
-    jq = -ls * (ni[:, :, 0] * u[None, :, 0] + ni[:, :, 1] * u[None, :, 1]) - big_l * c * ni[:, :, 2]
+    radial = ni[:, :, 0] * u[None, :, 0] + ni[:, :, 1] * u[None, :, 1]  # n_i . u_i
+    jq = -big_l * s * radial - big_l * c * ni[:, :, 2]  # n_i . dA_i
     _check_singular(qb, jq, ni, p, single)
     with np.errstate(over="ignore", invalid="ignore"):
         dq = finite_result(np.einsum("nij,nj->ni", ni, vb) / jq, "xdot", xdot, "dq/dt")
-        # e_i = dX/dt - dA_i dq_i/dt, dA_i = (-L s u_x, -L s u_y, -L c)
-        lsd = ls * dq
-        e = vb[:, None, :] + lsd[:, :, None] * u[None]
+        # e_i = dX/dt - dA_i dq_i/dt with dA_i = (-L s u_i, -L c); u_i has no z
+        e = vb[:, None, :] + (big_l * s * dq)[:, :, None] * u[None]
         e[:, :, 2] = vb[:, None, 2] + big_l * c * dq
-        curv = big_l * (
-            s * ni[:, :, 2] - c * (ni[:, :, 0] * u[None, :, 0] + ni[:, :, 1] * u[None, :, 1])
-        )
-        rhs = np.einsum("nij,nj->ni", ni, ab) + np.einsum("nij,nij->ni", e, e) - curv * dq * dq
-        ddq = finite_result(rhs / jq, "xddot", xddot, "d2q/dt2")
+        curv = big_l * (s * ni[:, :, 2] - c * radial)  # n_i . d2A_i/dq_i^2
+        drift = (np.einsum("nij,nij->ni", e, e) - curv * dq * dq) / jq
+        finite_result(drift, "xdot", xdot, "d2q/dt2 (its velocity term)")
+        ddq = np.einsum("nij,nj->ni", ni, ab) / jq + drift
+        finite_result(ddq, "xddot", xddot, "d2q/dt2")
     return _out(qb, single), _out(dq, single), _out(ddq, single)

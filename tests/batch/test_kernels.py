@@ -523,45 +523,64 @@ def test_the_first_compile_is_announced_once_and_a_cached_run_is_silent(tmp_path
 
 _COMPILES = """
 import collections, json
+import numpy as np
 from numba.core import event, types
 seen = collections.Counter()
 
 class Count(event.Listener):
     def on_start(self, ev):
         f = ev.data["dispatcher"].py_func
-        if f.__module__.startswith("delta_pin"):
+        module = f.__module__ or ""
+        if module.startswith("delta_pin"):
             sig = tuple(str(types.unliteral(a)).replace("uint64", "int64")
                         for a in ev.data["args"])
-            seen[f.__name__, sig] += 1
+            seen[module, f.__name__, sig] += 1
 
     def on_end(self, ev):
         pass
 
+class NumpyPD:
+    name = "numpy-pd"
+
+    def reset(self, n):
+        pass
+
+    def step(self, t, q, dq, q_d, dq_d, ddq_d):
+        return 1045.0 * (q_d - q) + 63.0 * (dq_d - dq)
+
 event.register("numba:compile", Count())
-from delta_pin.batch.engine import run_batch
+from delta_pin.batch.engine import run_batch, run_with
 from delta_pin.sim.config import RunConfig
 cases = [RunConfig(plant="full", controller="pd-bsnn", duration_s=0.01),
          RunConfig(plant="simplified", controller="computed-torque", duration_s=0.01)]
 run_batch(cases)
 run_batch(cases, record=False)
-print(json.dumps(sorted({name for (name, _), n in seen.items() if n > 1})))
+run_with(NumpyPD(), [RunConfig(plant="full", controller="pd", duration_s=0.01)])
+print(json.dumps({"twice": sorted({f"{m}.{n}" for (m, n, _), c in seen.items() if c > 1}),
+                  "compiled": sorted({n for (_, n, _) in seen})}))
 """
 
 
 @pytest.mark.slow
 def test_a_first_use_compiles_each_kernel_once_per_signature(tmp_path: Path) -> None:
-    """In a process with an empty cache, no kernel of ours is compiled twice for what is one
-    signature once its literals are widened: a helper first typed with a literal argument
-    (``k = 0``, ``frictional = False``) or with the parallel loop's unsigned index, then
-    again with the variable's final type, compiled the run loop's whole tree twice (eight
-    seconds of a 38 s first use). ``_column`` is specialised on its literal column index
-    on purpose. The compile message is written once."""
+    """In a process with an empty cache (run_batch recorded and not, run_with), no kernel
+    of ours is compiled twice for what is one signature once its literals are widened. A
+    local first bound to a literal (``frictional = False``, ``k = 0``) had each callee it
+    reaches compiled for the literal too, and the parallel loop's index, ``int64`` when
+    numba types the loop and ``uint64`` in the body it outlines, had ``_run_one`` compiled
+    twice. ``bodies._column`` is specialised on its literal column index on purpose. The
+    compile message is written once."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(ROOT)}
     out = subprocess.run([sys.executable, "-c", _COMPILES], capture_output=True, text=True,
                          env=env, cwd=ROOT, check=True, timeout=900)  # fmt: skip
     import json
 
-    twice = set(json.loads(out.stdout.strip().splitlines()[-1])) - {"_column"}
+    report = json.loads(out.stdout.strip().splitlines()[-1])
+    # the listener saw the compiles (it would pass on nothing if its filter stopped matching)
+    assert {"run_loop", "_run_one", "plant_period", "advance", "dynamics"} <= set(
+        report["compiled"]
+    ), report["compiled"]
+    twice = set(report["twice"]) - {"delta_pin.batch.bodies._column"}
     assert not twice, twice
     assert out.stderr.count(kn.COMPILE_MESSAGE) == 1, out.stderr
 

@@ -145,9 +145,9 @@ def test_joint_rates_refuse_what_the_two_calls_refuse() -> None:
 
 def test_the_joint_reference_is_ik_then_the_joint_rates(points: np.ndarray) -> None:
     """joint_reference (chain by chain, at the given X) against inverse_kinematics and
-    joint_rates (J^-1, dJ/dt through 3 x 3 inverses), on the paper's robot and another, for
-    a batch, one point and rates broadcast; and d2q/dt2 the central difference of dq/dt
-    along X(t) = X0 + V t + A t^2 / 2."""
+    joint_rates (J^-1, dJ/dt through 3 x 3 inverses) on well-conditioned points of the
+    paper's robot and another, for a batch, one point and rates broadcast; and against
+    central differences."""
     rng = np.random.default_rng(5)
     other = DeltaParameters(Rb=0.2, Rp=0.05, L=0.3, l=0.75)
     for p, x in ((P, points), (other, kin.sample_workspace(300, params=other, seed=2))):
@@ -162,12 +162,16 @@ def test_the_joint_reference_is_ik_then_the_joint_rates(points: np.ndarray) -> N
         assert all(a.shape == (3,) for a in one)
         assert np.abs(one[2] - ddq[3]).max() <= 1e-13 * np.abs(ddq[3]).max()
         shared = kin.joint_reference(x, xd[0], xdd[0], p)
-        assert np.abs(shared[1][5] - kin.joint_reference(x[5], xd[0], xdd[0], p)[1]).max() < 1e-15
+        alone = kin.joint_reference(x[5], xd[0], xdd[0], p)
+        assert all(np.array_equal(a[5], b) for a, b in zip(shared, alone, strict=True))
+    # along X(t) = X0 + V t + A t^2 / 2: dq/dt the central difference of IK(X(t)), d2q/dt2
+    # that of dq/dt (independent of joint_rates)
     x0, v, a = points[:50], rng.normal(0, 1.0, (50, 3)), rng.normal(0, 20.0, (50, 3))
     h = 1e-5
-    _, dq_lo, _ = kin.joint_reference(x0 - v * h + a * h * h / 2, v - a * h, a)
-    _, dq_hi, _ = kin.joint_reference(x0 + v * h + a * h * h / 2, v + a * h, a)
-    _, _, ddq = kin.joint_reference(x0, v, a)
+    q_lo, dq_lo, _ = kin.joint_reference(x0 - v * h + a * h * h / 2, v - a * h, a)
+    q_hi, dq_hi, _ = kin.joint_reference(x0 + v * h + a * h * h / 2, v + a * h, a)
+    _, dq, ddq = kin.joint_reference(x0, v, a)
+    assert np.abs((q_hi - q_lo) / (2 * h) - dq).max() <= 1e-6 * np.abs(dq).max()
     assert np.abs((dq_hi - dq_lo) / (2 * h) - ddq).max() <= 1e-6 * np.abs(ddq).max()
 
 
@@ -184,6 +188,9 @@ def test_the_joint_reference_refuses_what_joint_rates_refuses() -> None:
     with pytest.raises(InvalidInputError) as info:
         kin.joint_reference(x[:1], np.zeros((1, 3)), [[1e308, -1e308, 1e308]])
     assert info.value.name == "xddot"
+    with pytest.raises(InvalidInputError) as info:  # dq/dt finite, its square not
+        kin.joint_reference(x[:1], [[1e160, 1e160, 1e160]], np.zeros((1, 3)))
+    assert info.value.name == "xdot"
     with pytest.raises(InvalidInputError) as info:
         kin.joint_reference(x, np.zeros((3, 3)), np.zeros((2, 3)))
     assert info.value.name == "xdot"
