@@ -82,7 +82,7 @@ def main() -> None:
             },
             "jacobian": {"one_point_us": us[3], "vectorised_us_per_point": us[6]},
             "joint_reference": {
-                "samples": m,
+                "points": m,
                 "us_per_sample": us[7],
                 "ik_then_joint_rates_us_per_sample": us[8],
             },

@@ -594,7 +594,7 @@ def kinematics_cost() -> str:
     table = _table(
         ["operation", "one point [us]", f"vectorised over {data['points']:g} points [us]"], rows
     )
-    samples = ref["samples"]
+    samples = ref["points"]
     table += "\n" + _table(
         ["a reference's joints: q, dq/dt, d2q/dt2", f"over {samples:g} samples [us a sample]"],
         [
