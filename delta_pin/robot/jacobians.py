@@ -67,6 +67,17 @@ def _geometry(qb: Array, xb: Array, p: DeltaParameters) -> tuple[Array, Array, A
     return n, da, dda
 
 
+def _det3(a: Array) -> Array:
+    """The determinants (N,) of N 3 x 3 matrices (N, 3, 3), by cofactors along the first row
+    (numpy's batched LU costs about ten times more on 3 x 3 blocks)."""
+    out: Array = (
+        a[:, 0, 0] * (a[:, 1, 1] * a[:, 2, 2] - a[:, 1, 2] * a[:, 2, 1])
+        + a[:, 0, 1] * (a[:, 1, 2] * a[:, 2, 0] - a[:, 1, 0] * a[:, 2, 2])
+        + a[:, 0, 2] * (a[:, 1, 0] * a[:, 2, 1] - a[:, 1, 1] * a[:, 2, 0])
+    )
+    return out
+
+
 def _positions(qb: Array, x: ArrayLike | None, p: DeltaParameters, single: bool) -> Array:
     """The platform positions of qb: FK, or the given x checked against qb."""
     if x is None:
@@ -101,7 +112,7 @@ def singularity_measures(
     xb = _positions(qb, x, p, single)
     n, da, _ = _geometry(qb, xb, p)
     serial = np.abs(np.einsum("nij,nij->ni", n, da)) / (p.l * p.L)
-    parallel = np.abs(np.linalg.det(n)) / p.l**3
+    parallel = np.abs(_det3(n)) / p.l**3
     if single:
         return SingularityMeasures(serial[0], parallel[0])
     return SingularityMeasures(serial, parallel)
@@ -109,7 +120,7 @@ def singularity_measures(
 
 def _check_singular(qb: Array, jq: Array, jx: Array, p: DeltaParameters, single: bool) -> None:
     serial = np.abs(jq) / (p.l * p.L)
-    parallel = np.abs(np.linalg.det(jx)) / p.l**3
+    parallel = np.abs(_det3(jx)) / p.l**3
     bad_s = (serial < SINGULAR_TOL).any(axis=1)
     if bad_s.any():
         k = int(np.argmax(bad_s))

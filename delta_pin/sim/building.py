@@ -55,11 +55,7 @@ def case_path(
         return cycle_from_dict(data, params, check=False), None  # s does not move the path
     traj = cycle_from_dict(data, params, check=False)
     on = schedule_intervals(config.payload_schedule, traj, config.payload_seed)
-    data["segments"] = [
-        {**seg, "payload": covers(on, t.t_start, t.t_end)}
-        for seg, t in zip(data["segments"], traj.timeline, strict=True)
-    ]
-    return cycle_from_dict(data, params, check=False), on
+    return traj.with_payload([covers(on, t.t_start, t.t_end) for t in traj.timeline]), on
 
 
 def case_scenario(config: RunConfig) -> Scenario:

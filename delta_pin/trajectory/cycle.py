@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from dataclasses import replace as dc_replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -16,7 +17,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..defaults import CONTROL_DT_S
-from ..errors import DefaultCycleError, WorkspaceViolationError, shown
+from ..errors import DefaultCycleError, InvalidParameterError, WorkspaceViolationError, shown
 from ..robot.parameters import DeltaParameters, as_params, workspace_scale
 from ..robot.reference import joint_reference
 from ..typing import Array, Point
@@ -231,6 +232,20 @@ class CartesianTrajectory:
         how a results file embeds it; :func:`cycle_from_dict` reads both)."""
         spec = CycleSpec(self.start, self.segments, self.name, self.description)
         return cycle_dict(spec, units=units)
+
+    def with_payload(self, flags: Sequence[bool]) -> CartesianTrajectory:
+        """The same cycle with segment i's payload flag ``flags[i]`` (one a segment),
+        unchecked (the path is this one's)."""
+        if len(flags) != len(self.segments):
+            raise InvalidParameterError(
+                "flags", flags, f"one payload flag a segment ({len(self.segments)})"
+            )
+        pairs = zip(self.segments, flags, strict=True)
+        segments = [dc_replace(seg, payload=bool(f)) for seg, f in pairs]
+        return CartesianTrajectory(
+            self.start, segments, self.params, name=self.name, description=self.description,
+            check=False,
+        )  # fmt: skip
 
     # -- sampling ------------------------------------------------------------------
 

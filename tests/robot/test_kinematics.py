@@ -143,6 +143,17 @@ def test_joint_rates_refuse_what_the_two_calls_refuse() -> None:
     assert info.value.name == "xddot"
 
 
+def test_the_determinants_of_the_singularity_checks_are_numpy_s() -> None:
+    from delta_pin.robot.jacobians import _det3
+
+    a = np.random.default_rng(3).normal(size=(500, 3, 3))
+    a[0] = [[1.0, 2.0, 3.0], [4.0, 5.0, 6.0], [7.0, 8.0, 10.0]]  # det -3
+    a[1, 2] = a[1, 0] + a[1, 1]  # singular
+    got, ref = _det3(a), np.linalg.det(a)
+    assert np.abs(got - ref).max() <= 1e-14 * np.abs(a).max() ** 3
+    assert got[0] == -3.0 and abs(got[1]) < 1e-15
+
+
 def test_the_joint_reference_is_ik_then_the_joint_rates(points: np.ndarray) -> None:
     """joint_reference (chain by chain, at the given X) against inverse_kinematics and
     joint_rates (J^-1, dJ/dt through 3 x 3 inverses) on well-conditioned points of the

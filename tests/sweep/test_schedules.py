@@ -127,3 +127,40 @@ def test_sweep_knob_takes_every_schedule_and_scales_it() -> None:
             assert seg.payload == covers(expected, seg.t_start, seg.t_end)
     with pytest.raises(DeltaError, match="mid-move"):
         parse_spec({"base": {"payload_schedule": "pick"}})
+
+
+@pytest.mark.parametrize("name", SCHEDULE_NAMES)
+@pytest.mark.parametrize("speed", [1.0, 0.8])
+def test_a_case_s_path_flags_the_segments_its_schedule_covers(name: str, speed: float) -> None:
+    """case_path's cycle (CartesianTrajectory.with_payload on the scaled cycle) against the
+    cycle file written out with the flags and read back, for every schedule."""
+    from delta_pin.sim.building import case_path
+    from delta_pin.sim.config import RunConfig
+
+    config = RunConfig(scenario=2, payload_schedule=name, speed_scale=speed, payload_seed=3)
+    traj, on = case_path(config, None, None, True)
+    data = scaled_cycle(default_cycle().to_dict(), speed, False)
+    plain = cycle_from_dict(data, check=False)
+    if name == "cycle":
+        assert on is None and traj.to_dict() == plain.to_dict()
+        return
+    assert on == schedule_intervals(name, plain, 3)
+    data["segments"] = [
+        {**seg, "payload": covers(on, t.t_start, t.t_end)}
+        for seg, t in zip(data["segments"], plain.timeline, strict=True)
+    ]
+    read = cycle_from_dict(data, check=False)
+    assert traj.to_dict() == read.to_dict()
+    t = np.linspace(-0.5, traj.duration + 0.5, 777)
+    assert np.array_equal(traj.payload_active(t), read.payload_active(t))
+    for a, b in zip(traj.sample(t), read.sample(t), strict=True):
+        assert np.array_equal(a, b)
+
+
+def test_with_payload_wants_a_flag_a_segment() -> None:
+    cycle = default_cycle()
+    with pytest.raises(InvalidParameterError, match="one payload flag a segment"):
+        cycle.with_payload([True])
+    flipped = cycle.with_payload([not s.payload for s in cycle.segments])
+    assert [s.payload for s in flipped.segments] == [not s.payload for s in cycle.segments]
+    assert flipped.duration == cycle.duration and flipped.name == cycle.name
