@@ -449,20 +449,28 @@ class SweepStore:
         """
         assert self._rows is not None, "the store is not open"
         line = json.dumps({k: _clean(v) for k, v in row.items()}, allow_nan=False)
-        data = memoryview((line + "\n").encode("utf-8"))
+        encoded = (line + "\n").encode("utf-8")
+        data = memoryview(encoded)
         fd = self._rows.fileno()
         size = os.fstat(fd).st_size
+        cut = False
         try:
             while data:
                 data = data[os.write(fd, data) :]
             os.fsync(fd)
         except OSError as exc:
+            cut = True
             with contextlib.suppress(OSError):
                 os.ftruncate(fd, size)
             reason = exc.strerror or str(exc)
             path = self.out / ROWS
             raise SweepWriteError(path, exc.errno, reason, row["case_id"], self.out) from exc
-        self.done.setdefault(row["case_id"], row["status"])
+        finally:
+            # the row counts once its every byte is in the file, also when a signal's
+            # exception (Ctrl-C, SIGTERM) left this call during the fsync or after the
+            # write: the manifest written on the way out then counts what the file holds
+            if not cut and os.fstat(fd).st_size >= size + len(encoded):
+                self.done.setdefault(row["case_id"], row["status"])
 
     def consolidate(self) -> Path | None:
         """Rewrite ``results.parquet`` from the rows, atomically; returns its path (``None``,

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from delta_pin.errors import SweepSpecError
+from delta_pin.errors import DeltaError, SweepSpecError
 from delta_pin.sweep import (
     KNOBS,
     VOLATILE_COLUMNS,
@@ -309,6 +309,47 @@ def test_rows_table_and_a_torn_last_row(tmp_path: Path) -> None:
         assert list(store.done) == ["a"]
         store.append(b)
     assert [r["case_id"] for r in read_rows(rows)] == ["a", "b"]
+
+
+@pytest.mark.parametrize("when", ["during the fsync", "after the write"])
+def test_a_row_in_the_file_counts_when_a_signal_stops_its_append(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, when: str
+) -> None:
+    """SIGTERM or Ctrl-C raised while a row is made durable (the sweep's signal handlers
+    raise): the row is in rows.jsonl, so the store counts it, and the manifest written on
+    the way out says so (it had said 0 finished beside a finished row). A row cut short by
+    a failing write is not counted."""
+    import delta_pin.sweep.store as store_module
+
+    manifest = {"format": FORMAT, "cases_sha256": "digest"}
+    (tmp_path / "manifest.json").write_text(json.dumps(manifest))
+    real_fsync = os.fsync
+
+    def interrupted(fd: int) -> None:
+        if when == "after the write":
+            real_fsync(fd)
+        raise KeyboardInterrupt
+
+    row = {"case_id": "a", "case_index": 0, "status": "ok", "x": 1.0}
+    with SweepStore(tmp_path, "digest") as store:
+        monkeypatch.setattr(store_module.os, "fsync", interrupted)
+        with pytest.raises(KeyboardInterrupt):
+            store.append(row)
+        monkeypatch.undo()
+        assert store.counts(3) == {"cases": 3, "finished": 1, "ok": 1, "diverged": 0,
+                                   "error": 0, "remaining": 2}  # fmt: skip
+    assert [r["case_id"] for r in read_rows(tmp_path / "rows.jsonl")] == ["a"]
+
+    def full(fd: int) -> None:
+        raise OSError(28, "No space left on device")
+
+    with SweepStore(tmp_path, "digest") as store:
+        monkeypatch.setattr(store_module.os, "fsync", full)
+        with pytest.raises(DeltaError):
+            store.append({"case_id": "b", "case_index": 1, "status": "ok", "x": 2.0})
+        monkeypatch.undo()
+        assert store.counts(3)["finished"] == 1
+    assert [r["case_id"] for r in read_rows(tmp_path / "rows.jsonl")] == ["a"]
 
 
 # --------------------------------------------------------------------------------------
