@@ -114,20 +114,18 @@ def closure_drift() -> dict[str, Any]:
     t = _test_module("dynamics", "test_dynamics")
     from delta_pin.dynamics import FullPlant
 
-    def plant(integrator: str, projection: int) -> Any:
-        return FullPlant(dt=1e-3, integrator=integrator, projection_every=projection)
-
-    configs = {
-        "rk4": ("rk4", 0),
-        "semi-implicit": ("semi-implicit", 0),
-        "semi-implicit+projection": ("semi-implicit", 1),
+    configs: dict[str, dict[str, Any]] = {
+        "rk4": {"integrator": "rk4"},
+        "rk4-motors": {"integrator": "rk4", "coordinates": "motors"},
+        "semi-implicit": {"integrator": "semi-implicit"},
+        "semi-implicit+projection": {"integrator": "semi-implicit", "projection_every": 1},
     }
     out: dict[str, Any] = {"seconds": 60.0, "dt_s": 1e-3}
-    for name, (integrator, projection) in configs.items():
-        moving = t.closure_drift(plant(integrator, projection))
-        still = t.closure_drift(plant(integrator, projection), seconds=10.0, moving=False)
+    for name, options in configs.items():
+        moving = t.closure_drift(FullPlant(dt=1e-3, **options))
+        still = t.closure_drift(FullPlant(dt=1e-3, **options), seconds=10.0, moving=False)
         start = time.perf_counter()
-        t.closure_drift(plant(integrator, projection), seconds=2.0)
+        t.closure_drift(FullPlant(dt=1e-3, **options), seconds=2.0)
         out[name] = {
             "moving_60_s_m": moving,
             "holding_still_10_s_m": still,

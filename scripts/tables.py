@@ -974,6 +974,10 @@ def closure_drift() -> str:
     d = _agreements("closure_drift")
     label = {
         "rk4": ("RK4 + Baumgarte (default)", "4 dynamics calls"),
+        "rk4-motors": (
+            "RK4 in motor coordinates, the tree closed at every stage",
+            "4 calls + 4 closed-form assemblies",
+        ),
         "semi-implicit": ("semi-implicit Euler + Baumgarte", "1 call"),
         "semi-implicit+projection": (
             "semi-implicit Euler + exact projection every step",

@@ -19,6 +19,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..dynamics.motor_coordinates import COORDINATES
 from ..errors import InvalidParameterError, JointLimitError, SimulationDivergedError
 from ..robot.parameters import DeltaParameters
 from ..sim.config import RunConfig
@@ -87,8 +88,11 @@ def unbatchable(config: RunConfig) -> str | None:
         return f"the controller {config.controller!r} runs on the single-case path"
     if config.plant == "full" and config.integrator != "rk4":
         return f"the {config.integrator} integrator runs on the single-case path"
-    if config.plant_options:
-        return f"the plant options {sorted(config.plant_options)} run on the single-case path"
+    options = dict(config.plant_options)
+    if config.plant == "full" and options.get("coordinates", "tree") in COORDINATES:
+        options.pop("coordinates", None)  # the loop's scheme is the motors' (docs/batch.md)
+    if options:
+        return f"the plant options {sorted(options)} run on the single-case path"
     return None
 
 

@@ -6,6 +6,7 @@ import argparse
 import json
 
 from ..dynamics.integrator import INTEGRATORS
+from ..dynamics.motor_coordinates import COORDINATES
 from ..dynamics.registry import CONTROLLER_MODELS, PLANTS
 from ..errors import InvalidParameterError
 from ..progress import say
@@ -97,6 +98,14 @@ def add_simulate(sub: argparse._SubParsersAction[Parser]) -> Runner:
         default="rk4",
         help=f"plant integrator: {listed(INTEGRATORS, 'rk4')} (dynamics calls a step: "
         "semi-implicit Euler 1, midpoint 2, rk4 4; MuJoCo has its own, rk4 among them)",
+    )
+    p.add_argument(
+        "--coordinates",
+        choices=tuple(COORDINATES),
+        default=None,
+        help=f"what the full plant integrates: {listed(tuple(COORDINATES), 'tree')}; tree: the cut "
+        "tree's 21 coordinates, motors: the three motor angles, the tree closed at every "
+        "stage (docs/dynamics.md)",
     )
     p.add_argument(
         "--mass-model",
@@ -198,6 +207,7 @@ def _run_simulate(args: argparse.Namespace) -> int:
             payload_mass_kg=args.payload_mass,
             duration=args.duration,
             controller_options=options,
+            plant_options=None if args.coordinates is None else {"coordinates": args.coordinates},
             progress=None if args.no_progress else progress,
         )
     finally:

@@ -10,7 +10,7 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ..defaults import PLANT_DT_MAX_S
-from ..errors import ClosureViolationError, SimulationDivergedError
+from ..errors import ClosureViolationError, InvalidParameterError, SimulationDivergedError
 from ..robot.model import DeltaModel, MassModel
 from ..robot.parameters import DeltaParameters
 from ..typing import Array
@@ -19,6 +19,7 @@ from .base import JOINT_RANGES, JointRange, check_payload, check_range, check_to
 from .encoder import Encoder
 from .friction import Friction
 from .integrator import ConstrainedIntegrator
+from .motor_coordinates import COORDINATES, Coordinates, MotorCoordinates, StageFailed
 from .payload import Payload
 from .schemes import Integrator
 from .stages import FINITE_OK
@@ -38,11 +39,16 @@ class FullPlant:
             ``"lumped"`` (the paper's assumptions).
         dt: integration step [s].
         integrator: ``"rk4"`` (default), ``"midpoint"`` or ``"semi-implicit"`` (:mod:`.schemes`).
+        coordinates: what the scheme integrates (:data:`~.motor_coordinates.COORDINATES`):
+            ``"tree"`` (default), the tree's 21 coordinates; ``"motors"``, the three motor
+            angles, the tree assembled closed at every stage (no drift; about five times
+            the cost of a step).
         baumgarte: (Kp [1/s^2], Kd [1/s]) of the closures' stabilisation (the solver asks
             for the relative acceleration -Kp e - Kd de/dt); default
-            :func:`~delta_pin.dynamics.integrator.default_baumgarte`.
+            :func:`~delta_pin.dynamics.integrator.default_baumgarte`; (0, 0), and no other,
+            in ``"motors"``.
         projection_every: every so many steps, put the state exactly back on the closure
-            manifold (:meth:`project`); 0 (default) never.
+            manifold (:meth:`project`); 0 (default) never, and only 0 in ``"motors"``.
         proximal: (accuracy, mu, max_iter) of ``pin.ProximalSettings``.
         friction, torque_limit [N m] (symmetric saturation), encoder: see the classes.
         check_every: every so many steps, check the state is closed (it is checked finite,
@@ -65,6 +71,7 @@ class FullPlant:
         mass_model: MassModel = "distributed",
         dt: float = PLANT_DT_MAX_S,
         integrator: Integrator = "rk4",
+        coordinates: Coordinates = "tree",
         baumgarte: tuple[float, float] | None = None,
         projection_every: int = 0,
         proximal: tuple[float, float, int] = (1e-12, 1e-10, 10),
@@ -76,6 +83,16 @@ class FullPlant:
         joint_range: JointRange = "error",
     ) -> None:
         self.dt = positive("dt", dt, "s")
+        self.coordinates: Coordinates = choice("coordinates", coordinates, COORDINATES)
+        motors = coordinates == "motors"
+        if motors and baumgarte is not None and tuple(baumgarte) != (0.0, 0.0):
+            raise InvalidParameterError(
+                "baumgarte", baumgarte, "(0, 0) or None with coordinates='motors' (no drift)"
+            )
+        if motors and projection_every != 0:
+            raise InvalidParameterError(
+                "projection_every", projection_every, "0 with coordinates='motors' (no drift)"
+            )
         if model is None:
             model = DeltaModel.load(params, mass_model)
         self.delta = model
@@ -87,7 +104,7 @@ class FullPlant:
             model.constraint_models,
             dt=self.dt,
             integrator=integrator,
-            baumgarte=baumgarte,
+            baumgarte=(0.0, 0.0) if motors else baumgarte,
             proximal=proximal,
         )
         self.integrator = self.integ.integrator
@@ -123,6 +140,11 @@ class FullPlant:
         self.q = model.assemble(np.zeros(3))
         self.v = np.zeros(self.model.nv)
         self.last_tau = np.zeros(3)
+        self._motors = (
+            MotorCoordinates(model, self.integ.acceleration, self.integrator, self.dt)
+            if motors
+            else None
+        )
 
     # ------------------------------------------------------------------ state
 
@@ -224,6 +246,10 @@ class FullPlant:
         self.last_tau = t
         full = self._tau
         full[self._motor_v] = t
+        if self._motors is not None:
+            fr = self._friction if self.friction is not None else None
+            self._step_motors(lambda q, v: full if fr is None else full + fr(v))
+            return
         if self.friction is None and self._euclidean:
             self.q, self.v, status = self.integ.step_held(self.q, self.v, full, *self._range)
             if status == FINITE_OK:  # the checks of _after_step passed: the rest of it
@@ -254,7 +280,20 @@ class FullPlant:
                 full += self._friction(v)
             return full
 
-        self.q, self.v = self.integ.step(self.q, self.v, None, torque)
+        if self._motors is not None:
+            self._step_motors(torque)
+        else:
+            self.q, self.v = self.integ.step(self.q, self.v, None, torque)
+            self._after_step()
+
+    def _step_motors(self, torque: Callable[[Array, Array], Array]) -> None:
+        """One step in the motor coordinates; a stage with no closed state is a divergence
+        at the step's start."""
+        assert self._motors is not None
+        try:
+            self.q, self.v = self._motors.step(self.q, self.v, torque)
+        except StageFailed as exc:
+            self._diverged(exc.reason)
         self._after_step()
 
     def _live(self) -> None:

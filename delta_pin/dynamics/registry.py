@@ -183,7 +183,7 @@ def plant_config(plant: object) -> dict[str, Any]:
         "class": type(plant).__name__,
         "dt_s": float(getattr(plant, "dt", math.nan)),
     }
-    for attr in ("integrator", "mass_model"):
+    for attr in ("integrator", "coordinates", "mass_model"):
         if hasattr(plant, attr):
             out[attr] = getattr(plant, attr)
     if hasattr(plant, "torque_limit"):

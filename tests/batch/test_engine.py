@@ -5,6 +5,7 @@ divergences at the same instant, and the cases it cannot batch run on the single
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -24,6 +25,17 @@ pytest.importorskip("numba")
 #: accuracy: measured in docs/batch.md), so they agree to this [rad]; a cycle sped up s
 #: times has s^2 the accelerations, and the bound is scaled by s^2.
 ANGLE_TOL = 1e-9
+#: The full plant in motor coordinates (``plant_options={"coordinates": "motors"}``):
+#: Pinocchio's constrained dynamics on the batch's scheme, so the two differ only by the
+#: rounding of the dynamics (the closed form against Pinocchio, about 1e-15 a call): the
+#: angles to this [rad] (measured 0 to 1.1e-16 over 0.6 s), the metrics to
+#: MOTORS_METRICS relative (measured 0 to 2.3e-13).
+MOTORS_ANGLE_TOL, MOTORS_METRICS = 1e-12, 1e-9
+
+
+def motors(config: RunConfig) -> RunConfig:
+    """``config`` with the full plant in motor coordinates."""
+    return replace(config, plant_options={"coordinates": "motors"})
 
 
 def single(config: RunConfig) -> tuple[Any, BaseException | None]:
@@ -51,6 +63,36 @@ def compare(config: RunConfig, got: Any, ref: Any) -> None:
     m, r = got.metrics, ref.metrics
     assert m.rmse_joint_deg == pytest.approx(r.rmse_joint_deg, rel=1e-6, abs=1e-12)
     assert m.rmse_cartesian_cm == pytest.approx(r.rmse_cartesian_cm, rel=1e-6, abs=1e-12)
+
+
+def metric_values(m: Any) -> np.ndarray:
+    values = [m.rmse_cartesian_cm, m.rmse_joint_deg, m.max_cartesian_error_cm,
+              *m.max_joint_error_deg, *m.torque_rms, *m.torque_max]  # fmt: skip
+    for r in m.steady_state:
+        values += [r.joint_error_deg, r.cartesian_error_cm]
+    return np.array(values)
+
+
+def same_metrics(got: Any, ref: Any, rel: float, floor: float = 1e-12) -> None:
+    """Each metric to ``rel`` relative or ``floor`` absolute [deg, cm, N m] (a rest a
+    stopped run does not reach is NaN in both)."""
+    a, b = metric_values(got.metrics), metric_values(ref.metrics)
+    assert (np.isnan(a) == np.isnan(b)).all()
+    a, b = a[~np.isnan(b)], b[~np.isnan(b)]
+    assert (np.abs(a - b) <= rel * np.abs(b) + floor).all(), np.abs(a - b) / np.abs(b)
+
+
+def compare_motors(config: RunConfig, got: Any, ref: Any) -> None:
+    """The batch against the single path in motor coordinates: the same run to rounding."""
+    tol = MOTORS_ANGLE_TOL * config.speed_scale**2
+    assert len(got) == len(ref), config
+    assert np.abs(got.q_true - ref.q_true).max() < tol, config
+    assert np.abs(got.q - ref.q).max() < tol, config
+    assert np.abs(got.tau - ref.tau).max() < 1e4 * tol, config
+    assert np.abs(got.x - ref.x).max() < tol, config
+    for name, arr in ref.terms.items():
+        assert np.abs(got.terms[name] - arr).max() < 1e4 * tol, (config, name)
+    same_metrics(got, ref, MOTORS_METRICS)
 
 
 FAST = [
@@ -84,6 +126,16 @@ def test_the_batch_runs_each_case_as_the_single_path_does() -> None:
         compare(config, outcome.result, ref)
 
 
+def test_the_batch_is_the_full_plant_in_motor_coordinates_to_rounding() -> None:
+    configs = [motors(c) for c in FAST]
+    for config, outcome in zip(configs, run_batch(configs), strict=True):
+        assert unbatchable(config) is None
+        assert outcome.engine == BATCH and outcome.error is None, (config, outcome.error)
+        ref, err = single(config)
+        assert err is None
+        compare_motors(config, outcome.result, ref)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("scenario", [1, 2])
 def test_every_batched_controller_over_the_whole_default_cycle(scenario: int) -> None:
@@ -93,7 +145,7 @@ def test_every_batched_controller_over_the_whole_default_cycle(scenario: int) ->
             ("pd", {}),
             ("pid", {}),
             # order 1 trained on the feedback chatters: the single path's tree drifts off
-            # its closures (8.7e-4 m at 1 s) and stops there; the batch's closed loop is exact
+            # its closures (8.7e-4 m at 1 s) and stops there; in motor coordinates below
             *[("pd-bsnn", {"order": k, "training": t}) for k in (1, 2, 3, 4)
               for t in ("error", "feedback") if (k, t) != (1, "feedback")],
         ]
@@ -102,6 +154,17 @@ def test_every_batched_controller_over_the_whole_default_cycle(scenario: int) ->
         ref, err = single(config)
         assert err is None and outcome.error is None
         compare(config, outcome.result, ref)
+        ref, err = single(motors(config))  # the same scheme: the metrics to 1e-9
+        assert err is None
+        compare_motors(config, outcome.result, ref)
+    # the chattering case loses its track at 1.077 s, in both, with the same message
+    bsnn1 = {"order": 1, "training": "feedback"}
+    chatter = motors(RunConfig(plant="full", controller="pd-bsnn", scenario=scenario,
+                               controller_options=bsnn1))  # fmt: skip
+    outcome = run_batch([chatter])[0]
+    ref, err = single(chatter)
+    assert err is not None and str(outcome.error) == str(err) and 1.0 < err.time < 1.2
+    compare_motors(chatter, outcome.result, ref)
 
 
 def test_a_diverging_case_stops_where_the_single_path_does_and_the_others_go_on() -> None:

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from test_engine import compare, single
+from test_engine import compare, compare_motors, motors, same_metrics, single
 
 import controllers
 from delta_pin.batch import loop, model_based
@@ -215,23 +215,6 @@ def test_only_the_package_s_models_are_batched() -> None:
         controller_arrays(controllers.make_controller("computed-torque", Mine()))
 
 
-def metric_values(m: Any) -> np.ndarray:
-    values = [m.rmse_cartesian_cm, m.rmse_joint_deg, m.max_cartesian_error_cm,
-              *m.max_joint_error_deg, *m.torque_rms, *m.torque_max]  # fmt: skip
-    for r in m.steady_state:
-        values += [r.joint_error_deg, r.cartesian_error_cm]
-    return np.array(values)
-
-
-def same_metrics(got: Any, ref: Any, rel: float, floor: float = 1e-12) -> None:
-    """Each metric to ``rel`` relative or ``floor`` absolute [deg, cm, N m] (a rest a
-    stopped run does not reach is NaN in both)."""
-    a, b = metric_values(got.metrics), metric_values(ref.metrics)
-    assert (np.isnan(a) == np.isnan(b)).all()
-    a, b = a[~np.isnan(b)], b[~np.isnan(b)]
-    assert (np.abs(a - b) <= rel * np.abs(b) + floor).all(), np.abs(a - b) / np.abs(b)
-
-
 CASES = [
     dict(controller="computed-torque"),
     dict(controller="computed-torque", scenario=2, controller_options={"payload": 0.4},
@@ -276,6 +259,9 @@ def test_the_full_plant_under_them_is_the_single_path_s() -> None:
         assert err is None
         compare(config, outcome.result, ref)
         same_metrics(outcome.result, ref, FULL_METRICS, FULL_FLOOR)
+        ref, err = single(motors(config))
+        assert err is None
+        compare_motors(config, outcome.result, ref)
 
 
 @pytest.mark.slow
@@ -299,6 +285,9 @@ def test_over_the_whole_default_cycle_on_both_plants(scenario: int) -> None:
         if config.plant == "full":
             compare(config, outcome.result, ref)
             same_metrics(outcome.result, ref, FULL_METRICS, FULL_FLOOR)
+            ref, err = single(motors(config))
+            assert err is None
+            compare_motors(config, outcome.result, ref)
         else:
             same_metrics(outcome.result, ref, 1e-9)
 

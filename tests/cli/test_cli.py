@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 from pathlib import Path
 
 import pytest
@@ -47,6 +48,19 @@ def test_simulate_then_play_html(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert (html.stat().st_mode & 0o044) == 0o044  # readable by others, not a 0600 temp file
 
 
+def test_simulate_in_motor_coordinates(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["simulate", "--plant", "full", "--duration", "0.2", "--no-progress"]
+    assert main([*argv, "--coordinates", "motors", "--out", str(tmp_path)]) == 0
+    (run,) = tmp_path.glob("*.json")
+    plant = json.loads(run.read_text())["config"]["plant"]
+    assert plant["coordinates"] == "motors" and plant["baumgarte_kp_per_s2"] == 0.0
+    capsys.readouterr()
+    argv[2] = "simplified"  # the simplified plant has no coordinates to choose
+    assert main([*argv, "--coordinates", "motors"]) == 1
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "coordinates" in err
+
+
 def test_errors_are_reported_not_raised(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["play", str(tmp_path / "missing.npz"), "--html", str(tmp_path / "x.html")]) == 1
     err = capsys.readouterr().err
@@ -61,6 +75,7 @@ def test_choices_come_from_the_registries() -> None:
     """Each choice list is a registry's, and the option's help names every choice."""
     import controllers
     from delta_pin.dynamics.integrator import INTEGRATORS
+    from delta_pin.dynamics.motor_coordinates import COORDINATES
     from delta_pin.dynamics.registry import PAPER_PLANTS, PLANT_NAMES
     from delta_pin.robot.model import MASS_MODELS
     from delta_pin.sim.scenarios import SCENARIOS
@@ -75,6 +90,7 @@ def test_choices_come_from_the_registries() -> None:
     expected = {
         ("simulate", "--plant"): PLANT_NAMES,
         ("simulate", "--integrator"): INTEGRATORS,
+        ("simulate", "--coordinates"): tuple(COORDINATES),
         ("simulate", "--mass-model"): MASS_MODELS,
         ("simulate", "--training"): controllers.TRAINING_RULES,
         ("simulate", "--scenario"): tuple(SCENARIOS),

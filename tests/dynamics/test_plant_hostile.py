@@ -46,11 +46,12 @@ def _assert_diverged_everywhere(plant: FullPlant | SimplifiedPlant) -> None:
             plant.step(np.zeros(3))
 
 
+@pytest.mark.parametrize("coordinates", ["tree", "motors"])
 @pytest.mark.parametrize("joint_range", ["error", "free"])
-def test_full_plant_never_hands_out_a_broken_state(joint_range: str) -> None:
+def test_full_plant_never_hands_out_a_broken_state(joint_range: str, coordinates: str) -> None:
     """The issue's example: 1e6 N m. Each step either leaves a finite state that every
     accessor returns, or raises; then everything raises until reset."""
-    plant = FullPlant(joint_range=joint_range)  # type: ignore[arg-type]
+    plant = FullPlant(joint_range=joint_range, coordinates=coordinates)  # type: ignore[arg-type]
     plant.reset(np.zeros(3))
     with pytest.raises(SimulationDivergedError) as info:
         for _ in range(400):
@@ -121,9 +122,9 @@ def test_simplified_plant_under_hostile_torques(tau: list[float], steps: int) ->
 
 
 @settings(max_examples=12, deadline=None, suppress_health_check=list(HealthCheck))
-@given(tau=TRIPLE, steps=st.integers(1, 4))
-def test_full_plant_under_hostile_torques(tau: list[float], steps: int) -> None:
-    plant = FullPlant(integrator="semi-implicit")
+@given(tau=TRIPLE, steps=st.integers(1, 4), coordinates=st.sampled_from(["tree", "motors"]))
+def test_full_plant_under_hostile_torques(tau: list[float], steps: int, coordinates: str) -> None:
+    plant = FullPlant(integrator="semi-implicit", coordinates=coordinates)  # type: ignore[arg-type]
     plant.reset(np.zeros(3))
     try:
         for _ in range(steps):

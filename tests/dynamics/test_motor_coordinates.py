@@ -1,0 +1,144 @@
+"""The full plant in motor coordinates (``coordinates="motors"``): the scheme on the three
+motor angles, Pinocchio's constrained dynamics at the closed state of every stage. It stays
+closed to rounding, converges at each scheme's order, conserves energy, agrees with the
+tree's 21 coordinates, and refuses what has no meaning there."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from delta_pin import kinematics as kin
+from delta_pin.dynamics import Friction, FullPlant, Payload
+from delta_pin.dynamics.motor_coordinates import COORDINATES
+from delta_pin.dynamics.registry import make_plant, plant_config, plant_entry
+from delta_pin.errors import InvalidParameterError, SimulationDivergedError
+
+X0 = np.array([0.0, 0.0, -0.65])
+
+
+def lissajous(plant: FullPlant, seconds: float) -> tuple[np.ndarray, float, float]:
+    """``plant`` PD-held along a Lissajous motion about X0 for ``seconds``, a 1 kg box put on
+    half-way: (motor angles (steps, 3) [rad], largest closure residual [m], largest
+    closure velocity residual [m/s])."""
+    dt = plant.dt
+    t = np.arange(round(seconds / dt)) * dt
+    wave = np.stack(
+        [0.15 * np.sin(np.pi * t), 0.1 * np.sin(0.6 * np.pi * t), 0.05 * np.sin(1.4 * np.pi * t)], 1
+    )
+    q_d = kin.inverse_kinematics(X0 + wave)
+    plant.reset(q_d[0])
+    out, residual, rate = [], 0.0, 0.0
+    for k in range(len(t)):
+        if k == len(t) // 2:
+            plant.set_payload(Payload.box(1.0, (0.06, 0.06, 0.06), (0.0, 0.0, -0.035)))
+        plant.step(1045.0 * (q_d[k] - plant.actuated_position()) - 63.0 * plant.actuated_velocity())
+        out.append(plant.actuated_position())
+        if k % 50 == 0:
+            residual = max(residual, plant.closure_residual())
+            jv = plant.delta.closure_jacobian(plant.q) @ plant.v
+            rate = max(rate, float(np.abs(jv).max()))
+    return np.array(out), residual, rate
+
+
+@pytest.mark.parametrize(
+    "friction", [None, Friction(viscous=0.05, coulomb=0.02, passive_viscous=0.03)]
+)
+def test_it_stays_closed_and_agrees_with_the_tree(friction: Friction | None) -> None:
+    """Over 1 s with a payload change (and friction on every joint): closed to 1e-15 m and
+    1e-14 m/s where the tree, held by Baumgarte, drifts to 1e-11 m; the angles of the two
+    agree to 1e-9 rad (measured 1.1e-10 over 2 s)."""
+    tree, tree_res, _ = lissajous(FullPlant(friction=friction), 1.0)
+    motors, res, rate = lissajous(FullPlant(coordinates="motors", friction=friction), 1.0)
+    assert res < 1e-15 and rate < 1e-14
+    assert tree_res > 100 * res  # the positive control: the tree's drift is visible
+    assert np.abs(tree - motors).max() < 1e-9
+
+
+def test_each_scheme_converges_at_its_order() -> None:
+    q0 = kin.inverse_kinematics([0.05, 0.0, -0.65])
+
+    def run(dt: float, integrator: str) -> np.ndarray:
+        plant = FullPlant(dt=dt, integrator=integrator, coordinates="motors")  # type: ignore[arg-type]
+        plant.reset(q0)
+        for _ in range(round(0.2 / dt)):
+            plant.step_feedback(lambda q, dq: -30.0 * (q - q0 - 0.1) - 0.5 * dq)
+        return plant.actuated_position()
+
+    reference = run(1.25e-4, "rk4")
+    for integrator, expected in (("rk4", 4.0), ("midpoint", 2.0), ("semi-implicit", 1.0)):
+        errors = [np.abs(run(dt, integrator) - reference).max() for dt in (4e-3, 2e-3, 1e-3)]
+        orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+        assert orders.min() > expected - 0.5, (integrator, errors, orders)
+
+
+def test_energy_is_conserved_under_a_spring() -> None:
+    """tau = -K (q - q0) at every stage: kinetic + gravity + spring energy constant to
+    1e-7 of the largest kinetic energy (RK4, dt = 1 ms, 2 s)."""
+    plant = FullPlant(dt=1e-3, coordinates="motors")
+    q0 = kin.inverse_kinematics(X0)
+    plant.reset(q0 + np.array([0.15, -0.1, 0.05]))
+    stiffness = 20.0
+
+    def energy() -> tuple[float, float]:
+        kinetic, gravity = plant.energy()
+        spring = 0.5 * stiffness * float(np.sum((plant.actuated_position() - q0) ** 2))
+        return kinetic + gravity + spring, kinetic
+
+    e0, _ = energy()
+    deviation, kinetic_max = 0.0, 0.0
+    for k in range(2000):
+        plant.step_feedback(lambda q, dq: -stiffness * (q - q0))
+        if k % 10 == 0:
+            e, kinetic = energy()
+            deviation, kinetic_max = max(deviation, abs(e - e0)), max(kinetic_max, kinetic)
+    assert kinetic_max > 0.1  # it really oscillates
+    assert deviation / kinetic_max <= 1e-7
+
+
+def test_a_stage_without_a_closed_state_is_a_divergence_and_the_state_is_kept() -> None:
+    """5 N m on motor 1 with no joint range: the arm swings up until the forearms cannot
+    meet; the step that finds it raises at its start, every accessor raises after it, and
+    a reset brings the plant back."""
+    plant = FullPlant(coordinates="motors", joint_range="free")
+    plant.reset(np.zeros(3))
+    last = plant.actuated_position()
+    with pytest.raises(SimulationDivergedError) as info:
+        for _ in range(1000):
+            plant.step([5.0, 0.0, 0.0])
+            last = plant.actuated_position()
+            assert plant.closure_residual() < 1e-14
+    assert "no closed state" in info.value.reason and "cannot meet" in info.value.reason
+    assert last[0] > plant.params.q_max  # it really swung out of the arms' range first
+    assert np.array_equal(info.value.q[plant.delta.motor_q], last)  # the step's start
+    for get in (plant.actuated_position, plant.closure_residual, plant.energy):
+        with pytest.raises(SimulationDivergedError):
+            get()
+    plant.reset(np.zeros(3))
+    assert plant.closure_residual() < 1e-15
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "name"),
+    [
+        ({"coordinates": "joints"}, "coordinates"),
+        ({"coordinates": "motors", "baumgarte": (100.0, 20.0)}, "baumgarte"),
+        ({"coordinates": "motors", "projection_every": 10}, "projection_every"),
+    ],
+)
+def test_what_has_no_meaning_there_is_refused_by_name(kwargs: dict, name: str) -> None:
+    with pytest.raises(InvalidParameterError) as info:
+        FullPlant(**kwargs)
+    assert info.value.name == name
+    assert str(kwargs[name]) in str(info.value)
+
+
+def test_the_registry_and_the_run_file_know_it() -> None:
+    assert "coordinates" in plant_entry("full").options
+    assert set(COORDINATES) == {"tree", "motors"}
+    plant = make_plant("full", coordinates="motors")
+    assert isinstance(plant, FullPlant) and plant.coordinates == "motors"
+    assert plant.baumgarte == (0.0, 0.0)
+    assert plant_config(plant)["coordinates"] == "motors"
+    assert plant_config(make_plant("full"))["coordinates"] == "tree"
+    FullPlant(coordinates="motors", baumgarte=(0.0, 0.0))  # the one value that means nothing
