@@ -19,7 +19,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ..dynamics.motor_coordinates import COORDINATES
+from ..dynamics.motor_coordinates import MOTORS
 from ..errors import InvalidParameterError, JointLimitError, SimulationDivergedError
 from ..robot.parameters import DeltaParameters
 from ..sim.config import RunConfig
@@ -81,7 +81,10 @@ def unbatchable(config: RunConfig) -> str | None:
     plant with RK4 and the simplified plant with every scheme, every built-in controller
     (PD, PID, PD + BSNN, and PD + gravity and computed torque on the paper's or the full
     model, with its model errors and assumed payload), payloads and their schedules, the
-    torque limit, the motors' and the passive joints' friction and the encoder."""
+    torque limit, the motors' and the passive joints' friction and the encoder. Its full
+    plant integrates the motor angles: the default case, and the full plant's
+    ``plant_options={"coordinates": "motors"}``; an explicit ``"tree"`` asks for the tree's
+    scheme, which runs on the single-case path (docs/batch.md)."""
     if config.plant not in ("full", "simplified"):
         return f"the {config.plant} plant runs on the single-case path"
     if config.controller not in KINDS:
@@ -89,8 +92,9 @@ def unbatchable(config: RunConfig) -> str | None:
     if config.plant == "full" and config.integrator != "rk4":
         return f"the {config.integrator} integrator runs on the single-case path"
     options = dict(config.plant_options)
-    if config.plant == "full" and options.get("coordinates", "tree") in COORDINATES:
-        options.pop("coordinates", None)  # the loop's scheme is the motors' (docs/batch.md)
+    coordinates = options.get("coordinates")
+    if config.plant == "full" and isinstance(coordinates, str) and coordinates == MOTORS:
+        del options["coordinates"]  # the loop's own scheme
     if options:
         return f"the plant options {sorted(options)} run on the single-case path"
     return None
@@ -366,7 +370,11 @@ def _outcome(
         t_config=None,
         q_config=None,
         wall_time=wall,
-        config={"engine": BATCH, "case": p.config.to_dict()},
+        config={
+            "engine": BATCH,
+            "case": p.config.to_dict(),
+            "plant_options": dict(p.config.plant_options),
+        },
         params=p.params,
     )
     return _ended(p, result, status, j, q_end, t_end)

@@ -10,11 +10,24 @@ import pinocchio as pin
 from numpy.typing import ArrayLike
 
 from ..defaults import PLANT_DT_MAX_S
-from ..errors import ClosureViolationError, InvalidParameterError, SimulationDivergedError
+from ..errors import (
+    ClosureViolationError,
+    InvalidInputError,
+    InvalidParameterError,
+    SimulationDivergedError,
+)
 from ..robot.model import DeltaModel, MassModel
 from ..robot.parameters import DeltaParameters
 from ..typing import Array
-from ..validation import choice, positive, positive_int, positive_or_none, real, vector
+from ..validation import (
+    choice,
+    numbers,
+    positive,
+    positive_int,
+    positive_or_none,
+    real,
+    vector,
+)
 from .base import JOINT_RANGES, JointRange, check_payload, check_range, check_torque
 from .encoder import Encoder
 from .friction import Friction
@@ -41,8 +54,8 @@ class FullPlant:
         integrator: ``"rk4"`` (default), ``"midpoint"`` or ``"semi-implicit"`` (:mod:`.schemes`).
         coordinates: what the scheme integrates (:data:`~.motor_coordinates.COORDINATES`):
             ``"tree"`` (default), the tree's 21 coordinates; ``"motors"``, the three motor
-            angles, the tree assembled closed at every stage (no drift; about five times
-            the cost of a step).
+            angles, the tree assembled closed at every stage (no drift; the cost of a step:
+            docs/dynamics.md).
         baumgarte: (Kp [1/s^2], Kd [1/s]) of the closures' stabilisation (the solver asks
             for the relative acceleration -Kp e - Kd de/dt); default
             :func:`~delta_pin.dynamics.integrator.default_baumgarte`; (0, 0), and no other,
@@ -85,7 +98,8 @@ class FullPlant:
         self.dt = positive("dt", dt, "s")
         self.coordinates: Coordinates = choice("coordinates", coordinates, COORDINATES)
         motors = coordinates == "motors"
-        if motors and baumgarte is not None and tuple(baumgarte) != (0.0, 0.0):
+        gains = None if baumgarte is None else numbers("baumgarte", baumgarte, 2, "Kp, Kd")
+        if motors and gains is not None and tuple(gains) != (0.0, 0.0):
             raise InvalidParameterError(
                 "baumgarte", baumgarte, "(0, 0) or None with coordinates='motors' (no drift)"
             )
@@ -154,6 +168,11 @@ class FullPlant:
         start = real("time", time, "s")
         q = self.delta.assemble(q_act)
         v = np.zeros(self.model.nv) if dq_act is None else self.delta.assemble_velocity(q, dq_act)
+        if self._motors is not None:  # the motor coordinates' own closed state
+            try:
+                q, v = self._motors.closed_state(q[self._motor_q], v[self._motor_v])
+            except StageFailed as exc:  # a singular Jacobian: no motor coordinates there
+                raise InvalidInputError("q_act", q_act, exc.reason) from None
         self.q, self.v = q, v
         self.time = start
         self.steps = 0
@@ -163,14 +182,19 @@ class FullPlant:
 
     def set_state(self, q: ArrayLike, v: ArrayLike, tolerance: float = 1e-6) -> None:
         """Set the full state (21,) [m, rad], (21,) [m/s, rad/s]; :class:`ClosureViolationError`
-        if its closure residual exceeds ``tolerance`` [m, m/s]."""
+        if its closure residual exceeds ``tolerance`` [m, m/s]. In ``"motors"`` the state
+        must also be the closed state of its motor angles and velocities to ``tolerance``
+        (else :class:`~delta_pin.errors.InvalidInputError`), which then replaces it."""
         qf = self.delta._check_q(q)
         vf = vector("v", v, self.model.nv, "m/s, rad/s")
         self.delta.check_closed(qf, tolerance)
         vres = float(np.abs(self.delta.closure_jacobian(qf) @ vf).max())
         if vres > tolerance:
             raise ClosureViolationError(vres, tolerance, "velocity")
-        self.q, self.v = qf.copy(), vf.copy()
+        if self._motors is not None:
+            self.q, self.v = self._motors.check_state(qf, vf, tolerance)
+        else:
+            self.q, self.v = qf.copy(), vf.copy()
         self._broken = None
 
     def set_payload(self, payload: Payload | None) -> None:
@@ -329,6 +353,9 @@ class FullPlant:
             self._diverged("state is not finite")
         qa = self.q[self._motor_q]
         try:
+            if self._motors is not None:  # the motor coordinates' closed state: no change
+                self.q, self.v = self._motors.closed_state(qa, self.v[self._motor_v])
+                return
             self.q = self.delta.assemble(qa)
             self.v = self.delta.assemble_velocity(self.q, self.v[self._motor_v])
         except Exception as exc:  # noqa: BLE001 - any failure here means the run left the model

@@ -13,13 +13,13 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Literal
 
-from ..errors import DeltaError
+from ..errors import DeltaError, InvalidInputError, InvalidParameterError
 from ..robot.closed_state import closed_state
 from ..robot.model import DeltaModel
 from ..typing import Array
 from .schemes import ARRAYS, SCHEMES
 
-__all__ = ["Coordinates", "COORDINATES", "MotorCoordinates", "StageFailed"]
+__all__ = ["Coordinates", "COORDINATES", "MOTORS", "MotorCoordinates", "StageFailed"]
 
 #: The names of the full plant's coordinates.
 Coordinates = Literal["tree", "motors"]
@@ -29,6 +29,8 @@ COORDINATES: dict[str, str] = {
     "tree": "the cut tree's 21 coordinates, the closures held by Baumgarte stabilisation",
     "motors": "the three motor angles, the tree assembled closed at every stage",
 }
+#: The name of the motor coordinates.
+MOTORS = "motors"
 
 
 class StageFailed(Exception):
@@ -44,7 +46,8 @@ class MotorCoordinates:
     """One step of a Delta's closed-loop dynamics in its three motor coordinates.
 
     Args:
-        delta: the robot (its closed-form assembly and closure Jacobian).
+        delta: the robot (its closed-form assembly), a tree of one-dof joints (nq = nv;
+            else :class:`~delta_pin.errors.InvalidParameterError`).
         acceleration: ``acceleration(q, v, tau)``: the tree's constrained joint
             accelerations (nv,) at the closed state (q, v) under joint torques tau (nv,).
         integrator: a scheme of :data:`~.schemes.SCHEMES`.
@@ -58,6 +61,11 @@ class MotorCoordinates:
         integrator: str,
         dt: float,
     ) -> None:
+        m = delta.model
+        if m.nq != m.nv:
+            raise InvalidParameterError(
+                "coordinates", MOTORS, f"a tree of one-dof joints (nq = nv; here {m.nq}, {m.nv})"
+            )
         self.delta = delta
         self._acceleration = acceleration
         self._scheme = SCHEMES[integrator]
@@ -75,18 +83,38 @@ class MotorCoordinates:
             where = f"({a:.6g}, {b:.6g}, {c:.6g}) rad"
             raise StageFailed(f"no closed state at motor angles {where}: {exc}") from exc
 
+    def check_state(self, q: Array, v: Array, tolerance: float) -> tuple[Array, Array]:
+        """The closed state of (q, v)'s motor part, which must be (q, v) to ``tolerance``
+        [m, rad, m/s, rad/s], else :class:`InvalidInputError`: another assembly of the same
+        motor angles (the platform above, an elbow turned by 2 pi) is not a state of the
+        motor coordinates."""
+        try:
+            qc, vc = closed_state(self.delta, q[self._mq], v[self._mv])
+        except DeltaError as exc:
+            raise InvalidInputError("q", q, f"a state of the motor coordinates: {exc}") from exc
+        gap = max(float(abs(q - qc).max()), float(abs(v - vc).max()))
+        if not gap <= tolerance:
+            raise InvalidInputError(
+                "q", q, f"the closed state of its motor angles (the working mode's assembly, "
+                f"platform below) within {tolerance:g}; it is {gap:.3g} from it",
+            )  # fmt: skip
+        return qc, vc
+
     def step(
         self, q: Array, v: Array, torque: Callable[[Array, Array], Array]
     ) -> tuple[Array, Array]:
-        """One step from the closed state (q, v) under the joint torques ``torque(q, v)``
-        (nv,) [N m, N], evaluated at every stage; returns the new closed state."""
+        """One step from (q, v), the closed state of its motor part (:meth:`closed_state`),
+        under the joint torques ``torque(q, v)`` (nv,) [N m, N], evaluated at every stage;
+        returns the new closed state."""
         mv = self._mv
         closed, accel = self.closed_state, self._acceleration
+        q0, v0 = q[self._mq], v[mv]
 
         def motor_acceleration(qa: Array, dqa: Array) -> Array:
-            qs, vs = closed(qa, dqa)
+            # the first stage is the step's start, (q, v) itself
+            qs, vs = (q, v) if qa is q0 and dqa is v0 else closed(qa, dqa)
             a: Array = accel(qs, vs, torque(qs, vs))[mv]  # index arrays copy
             return a
 
-        qa, dqa = self._scheme(q[self._mq], v[mv], self.dt, motor_acceleration, ARRAYS)
+        qa, dqa = self._scheme(q0, v0, self.dt, motor_acceleration, ARRAYS)
         return closed(qa, dqa)

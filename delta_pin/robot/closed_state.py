@@ -27,10 +27,10 @@ def closed_state(model: DeltaModel, q_act: ArrayLike, dq_act: ArrayLike) -> tupl
     with X' = J dq_act (Eq. 3-4): per chain, (P_i - A_i) / l = (d_x, d_y, d_z) in (u_i, v_i, z),
     the elbow's first angle atan2(-d_x, -d_z) - q_i - beta turns at
     (d_z d_x' - d_x d_z') / (d_x^2 + d_z^2) - dq_i and its second, asin(d_y), at
-    d_y' / sqrt(1 - d_y^2); the platform's slides move at X', its rotations not at all.
+    d_y' / sqrt(d_x^2 + d_z^2); the platform's slides move at X', its rotations not at all.
     Equal to :meth:`DeltaModel.assemble_velocity` (the closure Jacobian's null space) to
-    rounding (tests/robot/test_closed_state.py). On a tree with joints of more than one
-    dof it is ``assemble_velocity``. Raises what
+    rounding (tests/robot/test_closed_state.py). The tree's joints must all have one dof
+    (nq = nv, as in the Delta's URDF), where a joint's v index is its q index. Raises what
     :func:`~delta_pin.robot.kinematics_one.terms_one` raises (no platform position, a
     singular Jacobian, a non-finite input)."""
     p = model.params
@@ -38,8 +38,6 @@ def closed_state(model: DeltaModel, q_act: ArrayLike, dq_act: ArrayLike) -> tupl
     qa = np.array(q_act, dtype=float)
     q = model._assemble(qa, np.array(x))  # terms_one checked the angles, and found X
     m = model.model
-    if m.nq != m.nv:
-        return q, model.assemble_velocity(q, dq_act)
     dqa = [float(a) for a in np.asarray(dq_act, dtype=float)]
     (j11, j12, j13), (j21, j22, j23), (j31, j32, j33) = jac
     xd0 = j11 * dqa[0] + j12 * dqa[1] + j13 * dqa[2]
@@ -52,14 +50,13 @@ def closed_state(model: DeltaModel, q_act: ArrayLike, dq_act: ArrayLike) -> tupl
         qk, wk = float(qa[k]), dqa[k]
         ck, sk = math.cos(qk), math.sin(qk)
         dx = (x0 * c + x1 * s + p.Rp - p.Rb - p.L * ck) / p.l
-        dy = (-x0 * s + x1 * c) / p.l
         dz = (x2 + p.L * sk) / p.l
         ddx = (xd0 * c + xd1 * s + p.L * sk * wk) / p.l
         ddy = (-xd0 * s + xd1 * c) / p.l
         ddz = (xd2 + p.L * ck * wk) / p.l
         v[motor] = wk
         v[e1a] = v[e1b] = (dz * ddx - dx * ddz) / (dx * dx + dz * dz) - wk
-        v[e2a] = v[e2b] = ddy / math.sqrt(1.0 - dy * dy)
+        v[e2a] = v[e2b] = ddy / math.hypot(dx, dz)  # sqrt(1 - dy^2): the rod's unit length
     px, py, pz = model._platform_index
     v[px], v[py], v[pz] = xd0, xd1, xd2
     return q, v

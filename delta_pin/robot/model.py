@@ -193,18 +193,15 @@ class DeltaModel:
 
     # ------------------------------------------------------------- assembly
 
-    def assemble(
-        self, q_act: ArrayLike, *, working_mode: bool = True, in_range: bool = True
-    ) -> Array:
+    def assemble(self, q_act: ArrayLike, *, working_mode: bool = True) -> Array:
         """The full closed configuration (21,) for actuated angles q_act [rad], in the arms'
         range and the working mode (elbows out, platform below), else
         :class:`InvalidInputError`. Closed form; closure residual <= 1e-12 m.
         ``working_mode=False`` skips the elbows-out check (an inverse kinematics, most of the
-        cost): the platform is still the one below, and the loop closed; ``in_range=False``
-        skips the arms' range check (the forward kinematics still needs a solution)."""
+        cost): the platform is still the one below, and the loop closed."""
         qa = vector("q_act", q_act, 3, "rad")
         p = self.params
-        if in_range and not ((qa >= p.q_min - 1e-9) & (qa <= p.q_max + 1e-9)).all():
+        if not ((qa >= p.q_min - 1e-9) & (qa <= p.q_max + 1e-9)).all():
             raise InvalidInputError(
                 "q_act", q_act, f"the arms' range is [{p.q_min:.6g}, {p.q_max:.6g}] rad"
             )

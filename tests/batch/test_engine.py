@@ -188,6 +188,30 @@ def test_a_diverging_case_stops_where_the_single_path_does_and_the_others_go_on(
     assert outcomes[2].error is None and outcomes[2].result.complete
 
 
+def test_the_coordinates_option_routes_each_case_as_it_asks() -> None:
+    """Coordinates "motors" are the loop's own scheme; an explicit "tree" asks for the
+    tree's, on the single path; a value that is not a coordinates' name, or the option on
+    a plant that has none, is the case's error outcome, the other cases going on."""
+    base = RunConfig(plant="full", controller="pd", duration_s=0.1)
+    configs = [
+        base.replace(plant_options={"coordinates": "tree"}),
+        base.replace(plant_options={"coordinates": "joints"}),
+        base.replace(plant_options={"coordinates": ["motors"]}),
+        base.replace(plant="simplified", plant_options={"coordinates": "motors"}),
+        motors(base),
+    ]
+    outcomes = run_batch(configs)
+    assert [o.engine for o in outcomes] == [SINGLE, SINGLE, SINGLE, SINGLE, BATCH]
+    tree, joints, listed, simplified, batched = outcomes
+    assert tree.error is None and (tree.result.q == single(configs[0])[0].q).all()
+    assert tree.result.config["plant"]["coordinates"] == "tree"
+    for outcome in (joints, listed, simplified):
+        assert isinstance(outcome.error, InvalidParameterError), outcome.error
+        assert "coordinates" in str(outcome.error)
+    assert batched.error is None
+    assert batched.result.config["plant_options"] == {"coordinates": "motors"}
+
+
 def test_what_cannot_be_batched_runs_on_the_single_path() -> None:
     configs = [
         RunConfig(plant="full", controller="pd", integrator="midpoint", duration_s=0.3),
