@@ -113,10 +113,12 @@ def test_payload_adds_to_the_platform_mass(lumped: FullPlant) -> None:
     assert _rel(plant.reduced_gravity(q), PM.gravity(q)) <= 1e-9
 
 
-def test_energy_is_conserved_under_a_spring(distributed: FullPlant) -> None:
+@pytest.mark.parametrize("coordinates", ["tree", "motors"])
+def test_energy_is_conserved_under_a_spring(coordinates: str) -> None:
     """tau = -K (q - q0): kinetic + gravity + spring energy is constant (RK4, dt = 1 ms,
-    the spring evaluated at every stage). Relative to the largest kinetic energy."""
-    plant = FullPlant(dt=1e-3)
+    the spring evaluated at every stage), in either coordinates (tests/dynamics/
+    test_motor_coordinates.py). Relative to the largest kinetic energy."""
+    plant = FullPlant(dt=1e-3, coordinates=coordinates)  # type: ignore[arg-type]
     q0 = kin.inverse_kinematics([0.0, 0.0, -0.65])
     plant.reset(q0 + np.array([0.15, -0.1, 0.05]))
     stiffness = 20.0
@@ -195,11 +197,12 @@ def test_closure_drift_over_60_s_with_payload_changes() -> None:
     )
 
 
-def test_convergence_order_of_the_full_plant() -> None:
+@pytest.mark.parametrize("coordinates", ["tree", "motors"])
+def test_convergence_order_of_the_full_plant(coordinates: str) -> None:
     q0 = kin.inverse_kinematics([0.05, 0.0, -0.65])
 
     def run(dt: float, integrator: str) -> np.ndarray:
-        plant = FullPlant(dt=dt, integrator=integrator)  # type: ignore[arg-type]
+        plant = FullPlant(dt=dt, integrator=integrator, coordinates=coordinates)  # type: ignore[arg-type]
         plant.reset(q0)
         for _ in range(round(0.2 / dt)):
             plant.step_feedback(lambda q, dq: -30.0 * (q - q0 - 0.1) - 0.5 * dq)

@@ -1,7 +1,7 @@
 """The full plant in motor coordinates (``coordinates="motors"``): the scheme on the three
 motor angles, Pinocchio's constrained dynamics at the closed state of every stage. It stays
-closed to rounding, converges at each scheme's order, conserves energy, agrees with the
-tree's 21 coordinates, and refuses what has no meaning there."""
+closed to rounding, agrees with the tree's 21 coordinates, and refuses what has no meaning
+there (its convergence orders and energy: tests/dynamics/test_dynamics.py, both)."""
 
 from __future__ import annotations
 
@@ -56,47 +56,6 @@ def test_it_stays_closed_and_agrees_with_the_tree(friction: Friction | None) -> 
     assert res < 1e-15 and rate < 1e-14
     assert tree_res > 100 * res  # the positive control: the tree's drift is visible
     assert np.abs(tree - motors).max() < 1e-9
-
-
-def test_each_scheme_converges_at_its_order() -> None:
-    q0 = kin.inverse_kinematics([0.05, 0.0, -0.65])
-
-    def run(dt: float, integrator: str) -> np.ndarray:
-        plant = FullPlant(dt=dt, integrator=integrator, coordinates="motors")  # type: ignore[arg-type]
-        plant.reset(q0)
-        for _ in range(round(0.2 / dt)):
-            plant.step_feedback(lambda q, dq: -30.0 * (q - q0 - 0.1) - 0.5 * dq)
-        return plant.actuated_position()
-
-    reference = run(1.25e-4, "rk4")
-    for integrator, expected in (("rk4", 4.0), ("midpoint", 2.0), ("semi-implicit", 1.0)):
-        errors = [np.abs(run(dt, integrator) - reference).max() for dt in (4e-3, 2e-3, 1e-3)]
-        orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
-        assert orders.min() > expected - 0.5, (integrator, errors, orders)
-
-
-def test_energy_is_conserved_under_a_spring() -> None:
-    """tau = -K (q - q0) at every stage: kinetic + gravity + spring energy constant to
-    1e-7 of the largest kinetic energy (RK4, dt = 1 ms, 2 s)."""
-    plant = FullPlant(dt=1e-3, coordinates="motors")
-    q0 = kin.inverse_kinematics(X0)
-    plant.reset(q0 + np.array([0.15, -0.1, 0.05]))
-    stiffness = 20.0
-
-    def energy() -> tuple[float, float]:
-        kinetic, gravity = plant.energy()
-        spring = 0.5 * stiffness * float(np.sum((plant.actuated_position() - q0) ** 2))
-        return kinetic + gravity + spring, kinetic
-
-    e0, _ = energy()
-    deviation, kinetic_max = 0.0, 0.0
-    for k in range(2000):
-        plant.step_feedback(lambda q, dq: -stiffness * (q - q0))
-        if k % 10 == 0:
-            e, kinetic = energy()
-            deviation, kinetic_max = max(deviation, abs(e - e0)), max(kinetic_max, kinetic)
-    assert kinetic_max > 0.1  # it really oscillates
-    assert deviation / kinetic_max <= 1e-7
 
 
 def test_a_stage_without_a_closed_state_is_a_divergence_and_the_state_is_kept() -> None:
