@@ -32,7 +32,7 @@ from .base import JOINT_RANGES, JointRange, check_payload, check_range, check_to
 from .encoder import Encoder
 from .friction import Friction
 from .integrator import ConstrainedIntegrator
-from .motor_coordinates import COORDINATES, Coordinates, MotorCoordinates, StageFailed
+from .motor_coordinates import COORDINATES, MOTORS, Coordinates, MotorCoordinates, StageFailed
 from .payload import Payload
 from .schemes import Integrator
 from .stages import FINITE_OK
@@ -97,9 +97,13 @@ class FullPlant:
     ) -> None:
         self.dt = positive("dt", dt, "s")
         self.coordinates: Coordinates = choice("coordinates", coordinates, COORDINATES)
-        motors = coordinates == "motors"
-        gains = None if baumgarte is None else numbers("baumgarte", baumgarte, 2, "Kp, Kd")
-        if motors and gains is not None and tuple(gains) != (0.0, 0.0):
+        motors = coordinates == MOTORS
+        # the tree's gains are checked where they are used (ConstrainedIntegrator)
+        if (
+            motors
+            and baumgarte is not None
+            and tuple(numbers("baumgarte", baumgarte, 2, "Kp 1/s^2, Kd 1/s")) != (0.0, 0.0)
+        ):
             raise InvalidParameterError(
                 "baumgarte", baumgarte, "(0, 0) or None with coordinates='motors' (no drift)"
             )
