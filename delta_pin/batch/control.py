@@ -10,6 +10,7 @@ reference both equal to the last bit (tests/batch/test_control.py).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -145,7 +146,7 @@ def pid_torque(e: Array, de: Array, gains: Array, state: Array, out: Array, term
         state[1, 0] + gains[2, 1] * e[1],
         state[2, 0] + gains[2, 2] * e[2],
     )
-    if not np.isfinite(new[0] + new[1] + new[2]):
+    if not math.isfinite(new[0] + new[1] + new[2]):
         return False
     for i in range(3):
         v = min(max(new[i], -gains[3, i]), gains[3, i])
@@ -162,6 +163,20 @@ def _basis(coef: Array, p: int, r: int, k: int, xi: float) -> float:
     for d in range(k):
         v = v * xi + coef[p, r, d]
     return v
+
+
+def _bisect_right(a: np.ndarray, x: float) -> int:
+    """How many entries of the ascending ``a`` are <= x: ``np.searchsorted(a, x, "right")``,
+    a NaN x counting them all (numpy sorts NaN last), without the string handling numba
+    compiles for the ``side`` argument."""
+    lo, hi = 0, a.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if x < a[mid]:
+            hi = mid
+        else:
+            lo = mid + 1
+    return lo
 
 
 def pdbsnn_torque(
@@ -186,14 +201,14 @@ def pdbsnn_torque(
         gains[0, 1] * e[1] + gains[1, 1] * de[1],
         gains[0, 2] * e[2] + gains[1, 2] * de[2],
     )
-    if not np.isfinite(fb[0] + fb[1] + fb[2]):
+    if not math.isfinite(fb[0] + fb[1] + fb[2]):
         return False
     k = coef.shape[1]
     gamma = gains[4, 0]
     for j in range(3):
         target = gains[3, j] * e[j] if gains[5, 0] == 1.0 else fb[j]
         x = gains[2, j] * e[j]
-        p = np.searchsorted(knots, x, side="right")
+        p = _bisect_right(knots, x)
         xi = (x - start[p]) * inv_h[p]
         s = 0.0
         norm2 = 0.0
@@ -210,4 +225,4 @@ def pdbsnn_torque(
 
 
 #: The functions the batch loop compiles (in this order: each may call the ones before).
-HELPERS: tuple[str, ...] = ("pd_torque", "pid_torque", "_basis", "pdbsnn_torque")
+HELPERS: tuple[str, ...] = ("pd_torque", "pid_torque", "_basis", "_bisect_right", "pdbsnn_torque")

@@ -127,11 +127,17 @@ _DIGEST = _sources_digest()
 #: array argument costs reference counting that LLVM's own inlining leaves in place): a
 #: dynamics call about 20 % cheaper for 10 % more compile time. The small helpers on tuples
 #: LLVM inlines by itself; inlining them at numba's level too, or the dynamics into the
-#: plant step, tripled the compile time (docs/batch.md).
+#: plant step, tripled the compile time (docs/batch.md). Inlined, a helper is typed and
+#: optimised again in each caller: the kinematics and the rod geometry are inlined in the
+#: dynamics only, and called as one compiled copy each (:data:`_OUTLINED`) elsewhere.
 _INLINE = frozenset(
     {"_row", "_empty", "_axial", "_body", "_axial_body", "_chain", "_rod", "_kinematics",
      "_world_inertia"}
 )  # fmt: skip
+#: The functions that call :data:`_OUTLINED`'s helpers as compiled functions, not inlined:
+#: the platform position (once a control period, beside four dynamics calls) and the passive
+#: joints' damping (only with their friction); the dynamics inline them (docs/batch.md).
+_OUTLINED = {"_kinematics": chain_kinematics, "_rod": bodies}
 # one namespace for every compiled function: each module's names, then the compiled builds
 _namespace: dict[str, Any] = {
     **vars(summary),
@@ -165,17 +171,21 @@ event.register("numba:compile", _Announce())  # type: ignore[no-untyped-call]  #
 
 
 def _compiled(
-    name: str, module: Any = cf, namespace: dict[str, Any] | None = None
+    name: str, module: Any = cf, namespace: dict[str, Any] | None = None, outlined: bool = False
 ) -> Callable[..., Any]:
     """The numba dispatcher of ``module``'s ``name``, its globals the compiled namespace
-    (``namespace`` when given: the simplified plant's names stay apart)."""
+    (``namespace`` when given: the simplified plant's names stay apart). ``outlined``: never
+    inlined and borrowing its arrays (:data:`_OUTLINED`'s copies), named apart from the
+    inlined build in numba's cache."""
     space = _namespace if namespace is None else namespace
     f = getattr(module, name)
     g = types.FunctionType(f.__code__, space, f.__name__, f.__defaults__, f.__closure__)
-    g.__qualname__, g.__module__, g.__doc__ = f"{f.__qualname__}_{_DIGEST}", f.__module__, f.__doc__
+    tag = "_outlined" if outlined else ""
+    g.__qualname__ = f"{f.__qualname__}_{_DIGEST}{tag}"
+    g.__module__, g.__doc__ = f.__module__, f.__doc__
     g.__annotations__ = {}
-    inline: Literal["always", "never"] = "always" if name in _INLINE else "never"
-    borrows = _NRT_OPTION and name in _BORROWING.get(module.__name__, ())
+    inline: Literal["always", "never"] = "always" if name in _INLINE and not outlined else "never"
+    borrows = _NRT_OPTION and (outlined or name in _BORROWING.get(module.__name__, ()))
     options: dict[str, Any] = {"_nrt": False} if borrows else {}
     dispatcher: Callable[..., Any] = numba.njit(
         cache=True, parallel=name in _PARALLEL, error_model="numpy", inline=inline, **options
@@ -187,7 +197,13 @@ def _compiled(
 
 for _module in (chain_kinematics, bodies, cf):
     for _name in _module.HELPERS:
-        _compiled(_name, _module)
+        if _name != "position_into":
+            _compiled(_name, _module)
+# the namespace of the callers of the outlined helpers (every other name the same build)
+_outer: dict[str, Any] = dict(_namespace)
+for _name, _module in _OUTLINED.items():
+    _compiled(_name, _module, _outer, outlined=True)
+_namespace["position_into"] = _compiled("position_into", cf, _outer, outlined=True)
 
 platform_position = _compiled("platform_position")
 dynamics = _compiled("dynamics")
@@ -213,7 +229,7 @@ model_torque = _compiled("model_torque", model_based)
 paper_model_terms = _simplified["model_terms"]
 paper_model_gravity = _simplified["model_gravity"]
 for _name in passive.HELPERS:
-    _compiled(_name, passive)
+    _namespace[_name] = _compiled(_name, passive, _outer, outlined=True)
 for _name in summary.HELPERS:
     _compiled(_name, summary)
 for _name in loop.HELPERS[:-2]:

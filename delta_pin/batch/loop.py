@@ -406,7 +406,8 @@ def run_loop(
     n_rob = q0.shape[0]
     for i in prange(n_rob):
         scratch = np.zeros((44, 3))  # the robot's state, readings, errors, torques, work
-        scratch[0] = q0[i]  # the true angles (row 1, the velocities: zeros)
+        for j in range(3):  # the true angles (row 1, the velocities: zeros), one by one:
+            scratch[0, j] = q0[i, j]  # an array assignment compiles numba's string code
         # np.int64: numba types i as int64 when it types the loop, then as uint64 in the
         # parallel body it outlines (and would compile _run_one twice, tests/batch)
         _run_one(

@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import controllers
 from delta_pin.batch import control
@@ -143,3 +145,18 @@ def test_the_network_tables_are_writable_copies_of_the_shared_pieces() -> None:
         assert got.flags.writeable and got.flags.c_contiguous and got is not shared
         assert np.array_equal(got, shared)
     assert arr.coef.flags.writeable and arr.knots.flags.writeable
+
+
+@given(
+    st.lists(st.floats(-1e3, 1e3, allow_nan=False), max_size=12),
+    st.one_of(st.floats(allow_nan=True), st.sampled_from([0.0, -0.0, 1.0, -1.0])),
+)
+def test_the_knot_search_is_numpy_s_searchsorted_right(knots: list[float], x: float) -> None:
+    """The BSNN's piece index: the entries <= x of the ascending knots (repeated ones, an
+    empty table, an x on a knot, +-inf and NaN included), plain and compiled, equal to
+    ``np.searchsorted(knots, x, side="right")``."""
+    a = np.sort(np.array(knots, dtype=np.float64))
+    for probe in [x, *a[:3]]:
+        want = int(np.searchsorted(a, probe, side="right"))
+        assert control._bisect_right(a, probe) == want
+        assert compiled("_bisect_right")(a, probe) == want

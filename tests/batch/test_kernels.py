@@ -526,11 +526,15 @@ import collections, json
 import numpy as np
 from numba.core import event, types
 seen = collections.Counter()
+strings = set()
 
 class Count(event.Listener):
     def on_start(self, ev):
         f = ev.data["dispatcher"].py_func
         module = f.__module__ or ""
+        args = [str(a) for a in ev.data["args"]]
+        if any("unicode_type" in a or "Literal[str]" in a for a in args):
+            strings.add(f"{module}.{f.__name__}{tuple(args)}")
         if module.startswith("delta_pin"):
             sig = tuple(str(types.unliteral(a)).replace("uint64", "int64")
                         for a in ev.data["args"])
@@ -557,7 +561,7 @@ run_batch(cases)
 run_batch(cases, record=False)
 run_with(NumpyPD(), [RunConfig(plant="full", controller="pd", duration_s=0.01)])
 print(json.dumps({"twice": sorted({f"{m}.{n}" for (m, n, _), c in seen.items() if c > 1}),
-                  "compiled": sorted({n for (_, n, _) in seen})}))
+                  "compiled": sorted({n for (_, n, _) in seen}), "strings": sorted(strings)}))
 """
 
 
@@ -568,8 +572,10 @@ def test_a_first_use_compiles_each_kernel_once_per_signature(tmp_path: Path) -> 
     local first bound to a literal (``frictional = False``, ``k = 0``) had each callee it
     reaches compiled for the literal too, and the parallel loop's index, ``int64`` when
     numba types the loop and ``uint64`` in the body it outlines, had ``_run_one`` compiled
-    twice. ``bodies._column`` is specialised on its literal column index on purpose. The
-    compile message is written once."""
+    twice. ``bodies._column`` is specialised on its literal column index on purpose. No
+    function on strings is compiled (an array assignment's broadcast check and
+    ``np.searchsorted``'s ``side`` had numba compile its string code, 39 functions of a
+    first use). The compile message is written once."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(ROOT)}
     out = subprocess.run([sys.executable, "-c", _COMPILES], capture_output=True, text=True,
                          env=env, cwd=ROOT, check=True, timeout=900)  # fmt: skip
@@ -582,6 +588,7 @@ def test_a_first_use_compiles_each_kernel_once_per_signature(tmp_path: Path) -> 
     ), report["compiled"]
     twice = set(report["twice"]) - {"delta_pin.batch.bodies._column"}
     assert not twice, twice
+    assert not report["strings"], report["strings"]
     assert out.stderr.count(kn.COMPILE_MESSAGE) == 1, out.stderr
 
 
