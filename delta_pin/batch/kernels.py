@@ -134,9 +134,9 @@ _INLINE = frozenset(
     {"_row", "_empty", "_axial", "_body", "_axial_body", "_chain", "_rod", "_kinematics",
      "_world_inertia"}
 )  # fmt: skip
-#: The functions that call :data:`_OUTLINED`'s helpers as compiled functions, not inlined:
-#: the platform position (once a control period, beside four dynamics calls) and the passive
-#: joints' damping (only with their friction); the dynamics inline them (docs/batch.md).
+#: The helpers (and their modules) that the platform position (once a control period, beside
+#: four dynamics calls) and the passive joints' damping (only with their friction) call as
+#: one compiled copy each; the dynamics inline them (docs/batch.md).
 _OUTLINED = {"_kinematics": chain_kinematics, "_rod": bodies}
 # one namespace for every compiled function: each module's names, then the compiled builds
 _namespace: dict[str, Any] = {

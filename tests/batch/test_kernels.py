@@ -573,9 +573,9 @@ def test_a_first_use_compiles_each_kernel_once_per_signature(tmp_path: Path) -> 
     reaches compiled for the literal too, and the parallel loop's index, ``int64`` when
     numba types the loop and ``uint64`` in the body it outlines, had ``_run_one`` compiled
     twice. ``bodies._column`` is specialised on its literal column index on purpose. No
-    function on strings is compiled (an array assignment's broadcast check and
-    ``np.searchsorted``'s ``side`` had numba compile its string code: most of the 56
-    functions of numba's a first use compiled). The compile message is written once."""
+    function typed on strings is compiled (an array assignment's broadcast check and
+    ``np.searchsorted``'s ``side`` had numba compile its own code on strings, much of the 56
+    functions of numba's that a first use compiled). The compile message is written once."""
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(ROOT)}
     out = subprocess.run([sys.executable, "-c", _COMPILES], capture_output=True, text=True,
                          env=env, cwd=ROOT, check=True, timeout=900)  # fmt: skip
