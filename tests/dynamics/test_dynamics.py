@@ -113,11 +113,11 @@ def test_payload_adds_to_the_platform_mass(lumped: FullPlant) -> None:
     assert _rel(plant.reduced_gravity(q), PM.gravity(q)) <= 1e-9
 
 
-@pytest.mark.parametrize("coordinates", ["tree", "motors"])
-def test_energy_is_conserved_under_a_spring(coordinates: str) -> None:
+@pytest.mark.parametrize(("coordinates", "tolerance"), [("tree", 1e-6), ("motors", 1e-7)])
+def test_energy_is_conserved_under_a_spring(coordinates: str, tolerance: float) -> None:
     """tau = -K (q - q0): kinetic + gravity + spring energy is constant (RK4, dt = 1 ms,
-    the spring evaluated at every stage), in either coordinates (tests/dynamics/
-    test_motor_coordinates.py). Relative to the largest kinetic energy."""
+    the spring evaluated at every stage), in either coordinates, to ``tolerance`` of the
+    largest kinetic energy (each the bound its own test had; both reach about 5e-10)."""
     plant = FullPlant(dt=1e-3, coordinates=coordinates)  # type: ignore[arg-type]
     q0 = kin.inverse_kinematics([0.0, 0.0, -0.65])
     plant.reset(q0 + np.array([0.15, -0.1, 0.05]))
@@ -136,7 +136,7 @@ def test_energy_is_conserved_under_a_spring(coordinates: str) -> None:
             e, kinetic = energy()
             deviation, kinetic_max = max(deviation, abs(e - e0)), max(kinetic_max, kinetic)
     assert kinetic_max > 0.1  # it really oscillates
-    assert deviation / kinetic_max <= 1e-6
+    assert deviation / kinetic_max <= tolerance
 
 
 def test_friction_dissipates(distributed: FullPlant) -> None:
