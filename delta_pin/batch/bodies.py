@@ -26,7 +26,8 @@ from .layout import (
 )
 
 #: The functions :mod:`.kernels` compiles, in order (each may call the ones before).
-HELPERS = ("_column", "_rod", "_row", "_empty", "_axial", "_body", "_axial_body", "_chain")
+HELPERS = ("_column", "_rod_at", "_rod", "_arm_at", "_rates_at", "_row", "_row_terms", "_empty",
+           "_axial", "_body", "_axial_terms", "_add", "_chain")  # fmt: skip
 
 
 def _column(
@@ -103,7 +104,7 @@ def _empty(robot: np.ndarray, o: int) -> bool:
 def _axial(robot: np.ndarray, o: int) -> bool:
     """The body at ``o`` (a rod pair, its frame's z axis along the rods) has mass, its centre
     of mass on its z axis and an inertia diag(I_t, I_t, I_a) in its frame: the URDF's solid
-    cylinders, whose terms :func:`_axial_body` sums without the frame."""
+    cylinders, whose terms :func:`_axial_terms` sums without the frame."""
     axial: bool = (
         robot[o] != 0.0
         and robot[o + 1] == 0.0
@@ -119,36 +120,29 @@ def _axial(robot: np.ndarray, o: int) -> bool:
     return axial
 
 
-def _axial_body(
-    robot: np.ndarray,
+def _axial_terms(
+    rs: np.ndarray,
+    st: int,
+    ln: int,
     o: int,
     k: int,
-    d: tuple[float, float, float],
-    col0: tuple[float, float, float],
-    col1: tuple[float, float, float],
-    col2: tuple[float, float, float],
-    dw: tuple[float, float, float],
-    ddd: tuple[float, float, float],
-    da: tuple[float, float, float],
-    ao: tuple[float, float, float],
-    w0: tuple[float, float, float],
-    w1: tuple[float, float, float],
-    w2: tuple[float, float, float],
-    al: tuple[float, float, float],
-    spin: float,
-    dd: tuple[float, float, float],
-    m_out: np.ndarray,
-    b_out: np.ndarray,
-    g_out: np.ndarray,
-) -> None:
-    """:func:`_body` for a rod pair that :func:`_axial` accepts (d: the rods' unit direction,
-    the frame's -z; col_j = d d / d q_j; dw_j = d . w_j; ddd = d'' and ``ao`` the elbow's
-    acceleration at ddq = 0; ``spin`` = d . omega; dd = d'). Its centre of mass is at
-    s d from the elbow (s = -c_z), so it moves with dA_k/dq_k + s col_j and accelerates with
-    ao + s d''; I_w = I_t 1 + (I_a - I_t) d d^T, and omega x I_w omega = (I_a - I_t) spin d'
-    (omega x d = d', as d . d' = 0)."""
-    mass, s = robot[o], -robot[o + 3]
-    it, ia = robot[o + 4], robot[o + 12]
+    geo: tuple[Any, ...],
+    rates: tuple[Any, ...],
+) -> tuple[float, float, float, float, float, float, float, float, float, float, float, float]:
+    """The terms of a rod pair that :func:`_axial` accepts (its block at ``o`` of the robot
+    whose entry i is ``rs[i * st + ln]``; ``geo``: :func:`_rod_at`'s, ``rates``:
+    :func:`_rates_at`'s): (M_00, M_01, M_02, M_11, M_12, M_22, c_0..2, the gravity terms
+    0..2 to subtract from G). d: the rods' unit direction, the frame's -z; its centre of
+    mass is at s d from the elbow (s = -c_z), so it moves with dA_k/dq_k + s d d / d q_j and
+    accelerates with ao + s d''; I_w = I_t 1 + (I_a - I_t) d d^T, and
+    omega x I_w omega = (I_a - I_t) spin d' (omega x d = d', as d . d' = 0; spin = d . omega
+    = (d.v) psi')."""
+    _, _, da, d, col0, col1, col2, _, dv, _, _, _, psi_j = geo
+    dd, ddd, psi_d, _, w0, w1, w2, _, al, ao = rates
+    dw = (dv * psi_j[0], dv * psi_j[1], dv * psi_j[2])
+    spin = dv * psi_d
+    mass, s = rs[o * st + ln], -rs[(o + 3) * st + ln]
+    it, ia = rs[(o + 4) * st + ln], rs[(o + 12) * st + ln]
     da_ = ia - it
     v0 = (s * col0[0], s * col0[1], s * col0[2])
     v1 = (s * col1[0], s * col1[1], s * col1[2])
@@ -163,13 +157,62 @@ def _axial_body(
     # I_w alpha + omega x I_w omega
     moment = _axpy(it, al, _axpy(da_ * _dot(d, al), d, (da_ * spin * dd[0], da_ * spin * dd[1],
                                                        da_ * spin * dd[2])))  # fmt: skip
-    grav = (robot[GRAVITY_AT], robot[GRAVITY_AT + 1], robot[GRAVITY_AT + 2])
+    grav = (rs[GRAVITY_AT * st + ln], rs[(GRAVITY_AT + 1) * st + ln],
+            rs[(GRAVITY_AT + 2) * st + ln])  # fmt: skip
     iw0 = _axpy(da_ * dw[0], d, (it * w0[0], it * w0[1], it * w0[2]))
     iw1 = _axpy(da_ * dw[1], d, (it * w1[0], it * w1[1], it * w1[2]))
     iw2 = _axpy(da_ * dw[2], d, (it * w2[0], it * w2[1], it * w2[2]))
-    _row(m_out, b_out, g_out, 0, mass, v0, w0, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
-    _row(m_out, b_out, g_out, 1, mass, v1, w1, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
-    _row(m_out, b_out, g_out, 2, mass, v2, w2, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
+    m00, m01, m02, b0, g0 = _row_terms(mass, v0, w0, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
+    _, m11, m12, b1, g1 = _row_terms(mass, v1, w1, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
+    _, _, m22, b2, g2 = _row_terms(mass, v2, w2, v0, v1, v2, iw0, iw1, iw2, ac, moment, grav)
+    return m00, m01, m02, m11, m12, m22, b0, b1, b2, g0, g1, g2
+
+
+def _row_terms(
+    mass: float,
+    va: tuple[float, float, float],
+    wa: tuple[float, float, float],
+    v0: tuple[float, float, float],
+    v1: tuple[float, float, float],
+    v2: tuple[float, float, float],
+    iw0: tuple[float, float, float],
+    iw1: tuple[float, float, float],
+    iw2: tuple[float, float, float],
+    ac: tuple[float, float, float],
+    moment: tuple[float, float, float],
+    grav: tuple[float, float, float],
+) -> tuple[float, float, float, float, float]:
+    """Row a of one body's terms: (M_a0, M_a1, M_a2, c_a, the gravity term to subtract from
+    G_a), M_ac = m jv_a . jv_c + w_a . I_w w_c, c_a = m jv_a . a_c + w_a . (moment),
+    m jv_a . g."""
+    return (
+        mass * _dot(va, v0) + _dot(wa, iw0),
+        mass * _dot(va, v1) + _dot(wa, iw1),
+        mass * _dot(va, v2) + _dot(wa, iw2),
+        mass * _dot(va, ac) + _dot(wa, moment),
+        mass * _dot(va, grav),
+    )
+
+
+def _add(
+    m_out: np.ndarray,
+    b_out: np.ndarray,
+    g_out: np.ndarray,
+    t: tuple[float, float, float, float, float, float, float, float, float, float, float, float],
+) -> None:
+    """Add :func:`_axial_terms`' t to M's upper triangle, c and G."""
+    m_out[0, 0] += t[0]
+    m_out[0, 1] += t[1]
+    m_out[0, 2] += t[2]
+    m_out[1, 1] += t[3]
+    m_out[1, 2] += t[4]
+    m_out[2, 2] += t[5]
+    b_out[0] += t[6]
+    b_out[1] += t[7]
+    b_out[2] += t[8]
+    g_out[0] -= t[9]
+    g_out[1] -= t[10]
+    g_out[2] -= t[11]
 
 
 def _row(
@@ -209,14 +252,29 @@ def _rod(
     x: tuple[float, float, float],
     jac: tuple[float, float, float, float, float, float, float, float, float],
 ) -> tuple[Any, ...]:
-    """Chain k's rod geometry (s, c: sin q_k, cos q_k; X [m]; J): u, v (its radial and
-    tangent axes), dA_k/dq_k, the rods' direction d = (P_k - A_k) / l, its columns
-    d d / d q_j, d.u, d.v, d.z, 1 / cos^2 theta_2, d psi / d d and d psi / d q_j (psi =
-    atan2(-d.u, -d.z), the rod's angle about v: elbow joint 1 + q_k + the hang angle;
-    sin theta_2 = d.v, elbow joint 2)."""
+    """:func:`_rod_at` of one robot array."""
+    return _rod_at(robot, 1, 0, k, s, c, x, jac)
+
+
+def _rod_at(
+    rs: np.ndarray,
+    st: int,
+    ln: int,
+    k: int,
+    s: float,
+    c: float,
+    x: tuple[float, float, float],
+    jac: tuple[float, float, float, float, float, float, float, float, float],
+) -> tuple[Any, ...]:
+    """Chain k's rod geometry of the robot whose entry i is ``rs[i * st + ln]`` (s, c:
+    sin q_k, cos q_k; X [m]; J): u, v (its radial and tangent axes), dA_k/dq_k, the rods'
+    direction d = (P_k - A_k) / l, its columns d d / d q_j, d.u, d.v, d.z,
+    1 / cos^2 theta_2, d psi / d d and d psi / d q_j (psi = atan2(-d.u, -d.z), the rod's
+    angle about v: elbow joint 1 + q_k + the hang angle; sin theta_2 = d.v, elbow joint 2)."""
     base = CHAINS_AT + k * CHAIN_SIZE
-    big_l, ll, rb, rp = robot[L_AT], robot[LL_AT], robot[RB_AT], robot[RP_AT]
-    ux, uy = robot[base], robot[base + 1]
+    big_l, ll = rs[L_AT * st + ln], rs[LL_AT * st + ln]
+    rb, rp = rs[RB_AT * st + ln], rs[RP_AT * st + ln]
+    ux, uy = rs[base * st + ln], rs[(base + 1) * st + ln]
     u = (ux, uy, 0.0)
     v = (-uy, ux, 0.0)
     rad = rb + big_l * c
@@ -239,6 +297,70 @@ def _rod(
     return u, v, da, d, col0, col1, col2, du, dv, dz, rc, avec, psi_j
 
 
+def _arm_at(rs: np.ndarray, st: int, ln: int, k: int, s: float, c: float) -> tuple[float, float]:
+    """Arm k of the robot whose entry i is ``rs[i * st + ln]`` (s, c: sin q_k, cos q_k):
+    (its M_kk, the gravity term to subtract from G_k). Its frame R_z(phi) R_y(q_k) turns
+    about its own y axis v: its inertia about the motor axis I_yy + m (c_x^2 + c_z^2) and
+    the armature; no bias (a fixed axis); the gravity of its centre of mass r = R c, moving
+    with v x r."""
+    base = CHAINS_AT + k * CHAIN_SIZE
+    ux, uy = rs[base * st + ln], rs[(base + 1) * st + ln]
+    v = (-uy, ux, 0.0)
+    o = base + ARM_AT
+    mass, cx = rs[o * st + ln], rs[(o + 1) * st + ln]
+    cy, cz = rs[(o + 2) * st + ln], rs[(o + 3) * st + ln]
+    m_kk = rs[(o + 8) * st + ln] + mass * (cx * cx + cz * cz) + rs[(ARMATURE_AT + k) * st + ln]
+    r = _frame((c * ux, c * uy, -s), v, (s * ux, s * uy, c), (cx, cy, cz))
+    grav = (rs[GRAVITY_AT * st + ln], rs[(GRAVITY_AT + 1) * st + ln],
+            rs[(GRAVITY_AT + 2) * st + ln])  # fmt: skip
+    return m_kk, mass * _dot(_cross(v, r), grav)
+
+
+def _rates_at(
+    rs: np.ndarray,
+    st: int,
+    ln: int,
+    k: int,
+    s: float,
+    c: float,
+    dq: tuple[float, float, float],
+    jac: tuple[float, float, float, float, float, float, float, float, float],
+    djdq: tuple[float, float, float],
+    geo: tuple[Any, ...],
+) -> tuple[Any, ...]:
+    """Chain k's rod rates at dq [rad/s] (``geo``: :func:`_rod_at`'s): d', d'' (at
+    ddq = 0), psi', psi'', the rod pair's angular velocity per unit dq_j w_0..2 (omega =
+    d x d' + (d.v) psi' d: its spin about d is the Hooke joint's), omega and alpha at
+    ddq = 0, and the elbow's acceleration at ddq = 0."""
+    base = CHAINS_AT + k * CHAIN_SIZE
+    big_l = rs[L_AT * st + ln]
+    ux, uy = rs[base * st + ln], rs[(base + 1) * st + ln]
+    u, v, da, d, col0, col1, col2, du, dv, dz, rc, avec, psi_j = geo
+    dqk = dq[0] if k == 0 else (dq[1] if k == 1 else dq[2])
+    dda = (-big_l * c * ux, -big_l * c * uy, big_l * s)  # d2A_k / dq_k^2
+    inv = 1.0 / rs[LL_AT * st + ln]
+    xd = (
+        jac[0] * dq[0] + jac[1] * dq[1] + jac[2] * dq[2],
+        jac[3] * dq[0] + jac[4] * dq[1] + jac[5] * dq[2],
+        jac[6] * dq[0] + jac[7] * dq[1] + jac[8] * dq[2],
+    )
+    dd = _axpy(-dqk, da, xd)
+    dd = (dd[0] * inv, dd[1] * inv, dd[2] * inv)  # d'
+    ddd = _axpy(-dqk * dqk, dda, djdq)
+    ddd = (ddd[0] * inv, ddd[1] * inv, ddd[2] * inv)  # d'' at ddq = 0
+    psi_d = _dot(avec, dd)
+    du_d, dv_d, dz_d = _dot(dd, u), _dot(dd, v), dd[2]
+    du_dd, dz_dd = _dot(ddd, u), ddd[2]
+    psi_dd = ((dz * du_dd - du * dz_dd) - 2.0 * psi_d * (du * du_d + dz * dz_d)) * rc
+    w0 = _axpy(dv * psi_j[0], d, _cross(d, col0))
+    w1 = _axpy(dv * psi_j[1], d, _cross(d, col1))
+    w2 = _axpy(dv * psi_j[2], d, _cross(d, col2))
+    om = _axpy(dv * psi_d, d, _cross(d, dd))
+    al = _axpy(dv * psi_d, dd, _axpy(dv_d * psi_d + dv * psi_dd, d, _cross(d, ddd)))
+    ao = (dqk * dqk * dda[0], dqk * dqk * dda[1], dqk * dqk * dda[2])
+    return dd, ddd, psi_d, psi_dd, w0, w1, w2, om, al, ao
+
+
 def _chain(
     robot: np.ndarray,
     k: int,
@@ -254,50 +376,18 @@ def _chain(
 ) -> None:
     """Add chain k's arm, cross link and rod pair (s, c: sin q_k, cos q_k)."""
     base = CHAINS_AT + k * CHAIN_SIZE
-    big_l = robot[L_AT]
     ux, uy = robot[base], robot[base + 1]
-    dqk = dq[k]
-    u, v, da, d, col0, col1, col2, du, dv, dz, rc, avec, psi_j = _rod(robot, k, s, c, x, jac)
-    dda = (-big_l * c * ux, -big_l * c * uy, big_l * s)  # d2A_k / dq_k^2
-    # the arm: frame R_z(phi) R_y(q_k), turning about its own y axis v: its inertia about
-    # the motor axis I_yy + m (c_x^2 + c_z^2) and the armature; no bias (a fixed axis); the
-    # gravity of its centre of mass r = R c, moving with v x r
-    o = base + ARM_AT
-    mass, cx, cy, cz = robot[o], robot[o + 1], robot[o + 2], robot[o + 3]
-    m_out[k, k] += robot[o + 8] + mass * (cx * cx + cz * cz) + robot[ARMATURE_AT + k]
-    r = _frame((c * ux, c * uy, -s), v, (s * ux, s * uy, c), (cx, cy, cz))
-    grav = (robot[GRAVITY_AT], robot[GRAVITY_AT + 1], robot[GRAVITY_AT + 2])
-    g_out[k] -= mass * _dot(_cross(v, r), grav)
-    # the rods' direction's rates
-    inv = 1.0 / robot[LL_AT]
-    xd = (
-        jac[0] * dq[0] + jac[1] * dq[1] + jac[2] * dq[2],
-        jac[3] * dq[0] + jac[4] * dq[1] + jac[5] * dq[2],
-        jac[6] * dq[0] + jac[7] * dq[1] + jac[8] * dq[2],
-    )
-    dd = _axpy(-dqk, da, xd)
-    dd = (dd[0] * inv, dd[1] * inv, dd[2] * inv)  # d'
-    ddd = _axpy(-dqk * dqk, dda, djdq)
-    ddd = (ddd[0] * inv, ddd[1] * inv, ddd[2] * inv)  # d'' at ddq = 0
-    psi_d = _dot(avec, dd)
-    du_d, dv_d, dz_d = _dot(dd, u), _dot(dd, v), dd[2]
-    du_dd, dz_dd = _dot(ddd, u), ddd[2]
-    psi_dd = ((dz * du_dd - du * dz_dd) - 2.0 * psi_d * (du * du_d + dz * dz_d)) * rc
-    # the rod pair: omega = d x d' + (d.v) psi' d (its spin about d is the Hooke joint's)
-    w0 = _axpy(dv * psi_j[0], d, _cross(d, col0))
-    w1 = _axpy(dv * psi_j[1], d, _cross(d, col1))
-    w2 = _axpy(dv * psi_j[2], d, _cross(d, col2))
-    om = _axpy(dv * psi_d, d, _cross(d, dd))
-    al = _axpy(dv * psi_d, dd, _axpy(dv_d * psi_d + dv * psi_dd, d, _cross(d, ddd)))
-    ao = (dqk * dqk * dda[0], dqk * dqk * dda[1], dqk * dqk * dda[2])
+    geo = _rod_at(robot, 1, 0, k, s, c, x, jac)
+    u, v, da, d, col0, col1, col2, du, dv, dz, rc, avec, psi_j = geo
+    m_kk, g_k = _arm_at(robot, 1, 0, k, s, c)
+    m_out[k, k] += m_kk
+    g_out[k] -= g_k
+    rates = _rates_at(robot, 1, 0, k, s, c, (dq[0], dq[1], dq[2]), jac, djdq, geo)
+    dd, ddd, psi_d, psi_dd, w0, w1, w2, om, al, ao = rates
     rods = base + ROD_AT
     axial = _axial(robot, rods)
     if axial:  # the rods' inertia symmetric about their own axis: no frame needed
-        dw = (dv * psi_j[0], dv * psi_j[1], dv * psi_j[2])
-        _axial_body(
-            robot, rods, k, d, col0, col1, col2, dw, ddd, da, ao, w0, w1, w2, al,
-            dv * psi_d, dd, m_out, b_out, g_out,
-        )  # fmt: skip
+        _add(m_out, b_out, g_out, _axial_terms(robot, 1, 0, rods, k, geo, rates))
     if axial and _empty(robot, base + CROSS_AT):
         return
     rcos = math.sqrt(rc)

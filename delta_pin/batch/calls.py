@@ -89,7 +89,8 @@ def batch_forward_dynamics(
     robots: ArrayLike, q: ArrayLike, dq: ArrayLike, tau: ArrayLike
 ) -> BatchForward:
     """ddq = M^-1 (tau - C dq - G) and X at N states q [rad], dq [rad/s] under torques tau
-    [N m] (N, 3), by :func:`delta_pin.batch.kernels.forward_dynamics_batch`.
+    [N m] (N, 3), by :func:`delta_pin.batch.kernels.forward_dynamics_lanes` (the bits of
+    :func:`~delta_pin.batch.kernels.forward_dynamics_batch`, 16 states per vector loop).
     :class:`InvalidInputError` for a wrong shape or a non-finite number."""
     from . import kernels
 
@@ -100,6 +101,6 @@ def batch_forward_dynamics(
     taua = _states("tau", tau, n, "N m")
     _check(r, n)
     ddq, x, status = np.empty((n, 3)), np.empty((n, 3)), np.empty(n, dtype=np.int64)
-    done = kernels.forward_dynamics_batch(r, qa, dqa, taua, ddq, x, status)
+    done = kernels.forward_dynamics_lanes(r, qa, dqa, taua, ddq, x, status)
     assert done != SHAPE
     return BatchForward(ddq, x, status)

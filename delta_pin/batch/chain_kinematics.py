@@ -25,7 +25,7 @@ from .layout import (
 
 #: The functions :mod:`.kernels` compiles, in order (each may call the ones before).
 HELPERS = ("_vector", "_dot", "_cross", "_axpy", "_frame", "_world_inertia", "_sym_times",
-           "_kinematics")  # fmt: skip
+           "_kinematics_at", "_kinematics")  # fmt: skip
 
 
 # ---------------------------------------------------------------------- 3-vector helpers
@@ -119,21 +119,44 @@ def _kinematics(
     tuple[float, float, float, float, float, float],
 ]:
     """(status, X [m], J row-major (dX/dt = J dq), dJ/dt dq [m/s^2], (sin q_1..3,
-    cos q_1..3)): the three spheres' intersection below the base, the arithmetic of
-    :func:`delta_pin.robot.kinematics_one.terms_one` (its thresholds too) but for squares,
-    written x * x: CPython's x ** 2 calls pow(), numba's multiplies, and they differ in the
-    last bit now and then."""
-    big_l, ll, rb, rp = robot[L_AT], robot[LL_AT], robot[RB_AT], robot[RP_AT]
-    b0, b1, b2 = CHAINS_AT, CHAINS_AT + CHAIN_SIZE, CHAINS_AT + 2 * CHAIN_SIZE
-    ux0, ux1, ux2 = robot[b0], robot[b1], robot[b2]
-    uy0, uy1, uy2 = robot[b0 + 1], robot[b1 + 1], robot[b2 + 1]
-    nan = math.nan
-    bad3 = (nan, nan, nan)
-    bad9 = (nan, nan, nan, nan, nan, nan, nan, nan, nan)
+    cos q_1..3)) at motor angles q [rad] and velocities dq [rad/s] (3,) of one robot array:
+    :func:`_kinematics_at` on its sines and cosines."""
     q1, q2, q3 = q[0], q[1], q[2]
     s0, s1, s2 = math.sin(q1), math.sin(q2), math.sin(q3)
     c0, c1, c2 = math.cos(q1), math.cos(q2), math.cos(q3)
-    sc = (s0, s1, s2, c0, c1, c2)
+    return _kinematics_at(robot, 1, 0, (s0, s1, s2, c0, c1, c2), dq[0], dq[1], dq[2])
+
+
+def _kinematics_at(
+    rs: np.ndarray,
+    st: int,
+    ln: int,
+    sc: tuple[float, float, float, float, float, float],
+    dq1: float,
+    dq2: float,
+    dq3: float,
+) -> tuple[
+    int,
+    tuple[float, float, float],
+    tuple[float, float, float, float, float, float, float, float, float],
+    tuple[float, float, float],
+    tuple[float, float, float, float, float, float],
+]:
+    """:func:`_kinematics` of the robot whose entry i is ``rs[i * st + ln]`` (one robot
+    array: st = 1, ln = 0; lane ln of a block of st robots, :mod:`.lanes`), given
+    sc = (sin q_1..3, cos q_1..3) and dq [rad/s]: the three spheres' intersection below the
+    base, the arithmetic of :func:`delta_pin.robot.kinematics_one.terms_one` (its
+    thresholds too) but for squares, written x * x: CPython's x ** 2 calls pow(), numba's
+    multiplies, and they differ in the last bit now and then."""
+    big_l, ll = rs[L_AT * st + ln], rs[LL_AT * st + ln]
+    rb, rp = rs[RB_AT * st + ln], rs[RP_AT * st + ln]
+    b0, b1, b2 = CHAINS_AT, CHAINS_AT + CHAIN_SIZE, CHAINS_AT + 2 * CHAIN_SIZE
+    ux0, ux1, ux2 = rs[b0 * st + ln], rs[b1 * st + ln], rs[b2 * st + ln]
+    uy0, uy1, uy2 = rs[(b0 + 1) * st + ln], rs[(b1 + 1) * st + ln], rs[(b2 + 1) * st + ln]
+    nan = math.nan
+    bad3 = (nan, nan, nan)
+    bad9 = (nan, nan, nan, nan, nan, nan, nan, nan, nan)
+    s0, s1, s2, c0, c1, c2 = sc
     r0, r1, r2 = rb + big_l * c0, rb + big_l * c1, rb + big_l * c2
     ax0, ax1, ax2 = r0 * ux0, r1 * ux1, r2 * ux2
     ay0, ay1, ay2 = r0 * uy0, r1 * uy1, r2 * uy2
@@ -188,7 +211,6 @@ def _kinematics(
     j11, j12, j13 = i11 * jq0, i12 * jq1, i13 * jq2
     j21, j22, j23 = i21 * jq0, i22 * jq1, i23 * jq2
     j31, j32, j33 = i31 * jq0, i32 * jq1, i33 * jq2
-    dq1, dq2, dq3 = dq[0], dq[1], dq[2]
     xd0 = j11 * dq1 + j12 * dq2 + j13 * dq3
     xd1 = j21 * dq1 + j22 * dq2 + j23 * dq3
     xd2 = j31 * dq1 + j32 * dq2 + j33 * dq3

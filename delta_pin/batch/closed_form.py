@@ -106,7 +106,7 @@ KERNELS = (
     "dynamics_batch",
     "forward_dynamics_batch",
 )
-HELPERS = ("_rows", "_states", "position_into")
+HELPERS = ("_rows", "_states", "_stage", "_platform", "_solve", "position_into")
 
 #: ``range`` here; ``numba.prange`` in the compiled batch kernels.
 prange = range
@@ -173,16 +173,13 @@ def dynamics(
             m_out[a, c] = 0.0
     for k in range(3):
         _chain(robot, k, sc[k], sc[3 + k], dq, x, jac, djdq, m_out, b_out, g_out)
-    # the platform: its stages translate with X (x), (X, Y) or X, on J and dJ/dt dq
-    for r in range(3):
-        mr = robot[PLATFORM_AT + r]
-        gr = robot[GRAVITY_AT + r]
-        for a in range(3):
-            jra = mr * jac[3 * r + a]
-            for c in range(a, 3):
-                m_out[a, c] += jra * jac[3 * r + c]
-            b_out[a] += jra * djdq[r]
-            g_out[a] -= jra * gr
+    acc = (m_out[0, 0], m_out[0, 1], m_out[0, 2], m_out[1, 1], m_out[1, 2], m_out[2, 2],
+           b_out[0], b_out[1], b_out[2], g_out[0], g_out[1], g_out[2])  # fmt: skip
+    acc = _platform(robot, 1, 0, jac, djdq, acc)
+    m_out[0, 0], m_out[0, 1], m_out[0, 2] = acc[0], acc[1], acc[2]
+    m_out[1, 1], m_out[1, 2], m_out[2, 2] = acc[3], acc[4], acc[5]
+    b_out[0], b_out[1], b_out[2] = acc[6], acc[7], acc[8]
+    g_out[0], g_out[1], g_out[2] = acc[9], acc[10], acc[11]
     # the bodies filled the upper triangle (the mass matrix is symmetric): mirror it
     for a in range(3):
         for c in range(a + 1, 3):
@@ -249,12 +246,56 @@ def forward_dynamics_into(
     if status != OK:
         ddq_out[0], ddq_out[1], ddq_out[2] = math.nan, math.nan, math.nan
         return status
-    r0 = tau[0] - b[0] - g[0]
-    r1 = tau[1] - b[1] - g[1]
-    r2 = tau[2] - b[2] - g[2]
-    # M symmetric positive definite, 3 x 3: its adjugate over its determinant (one division
-    # and no square root on the critical path, where a Cholesky solve chains three of each)
-    m00, m01, m02, m11, m12, m22 = m[0, 0], m[0, 1], m[0, 2], m[1, 1], m[1, 2], m[2, 2]
+    z0, z1, z2 = _solve(
+        (m[0, 0], m[0, 1], m[0, 2], m[1, 1], m[1, 2], m[2, 2]),
+        (tau[0] - b[0] - g[0], tau[1] - b[1] - g[1], tau[2] - b[2] - g[2]),
+    )
+    ddq_out[0], ddq_out[1], ddq_out[2] = z0, z1, z2
+    return status
+
+
+Acc = tuple[float, float, float, float, float, float, float, float, float, float, float, float]
+
+
+def _platform(
+    rs: np.ndarray,
+    st: int,
+    ln: int,
+    jac: tuple[float, float, float, float, float, float, float, float, float],
+    djdq: tuple[float, float, float],
+    acc: Acc,
+) -> Acc:
+    """``acc`` = (M_00, M_01, M_02, M_11, M_12, M_22, c_0..2, G_0..2) plus the platform's
+    stages, of the robot whose entry i is ``rs[i * st + ln]``: they translate with X (x),
+    (X, Y) or X, on J and dJ/dt dq (each stage in turn, as :func:`dynamics` adds them)."""
+    # unrolled: a block's lane loop (:mod:`.lanes`) vectorises only without inner loops
+    acc = _stage(rs[PLATFORM_AT * st + ln], rs[GRAVITY_AT * st + ln], jac[0], jac[1], jac[2],
+                 djdq[0], acc)  # fmt: skip
+    acc = _stage(rs[(PLATFORM_AT + 1) * st + ln], rs[(GRAVITY_AT + 1) * st + ln], jac[3],
+                 jac[4], jac[5], djdq[1], acc)  # fmt: skip
+    return _stage(rs[(PLATFORM_AT + 2) * st + ln], rs[(GRAVITY_AT + 2) * st + ln], jac[6],
+                  jac[7], jac[8], djdq[2], acc)  # fmt: skip
+
+
+def _stage(mr: float, gr: float, j0: float, j1: float, j2: float, dj: float, acc: Acc) -> Acc:
+    """``acc`` plus one platform stage of mass mr [kg] under gravity gr [m/s^2] along its
+    axis, whose velocity is (j0, j1, j2) . dq and acceleration at ddq = 0 dj."""
+    m00, m01, m02, m11, m12, m22, b0, b1, b2, g0, g1, g2 = acc
+    jr0, jr1, jr2 = mr * j0, mr * j1, mr * j2
+    return (m00 + jr0 * j0, m01 + jr0 * j1, m02 + jr0 * j2, m11 + jr1 * j1, m12 + jr1 * j2,
+            m22 + jr2 * j2, b0 + jr0 * dj, b1 + jr1 * dj, b2 + jr2 * dj, g0 - jr0 * gr,
+            g1 - jr1 * gr, g2 - jr2 * gr)  # fmt: skip
+
+
+def _solve(
+    m: tuple[float, float, float, float, float, float], r: tuple[float, float, float]
+) -> tuple[float, float, float]:
+    """M^-1 r for M = (M_00, M_01, M_02, M_11, M_12, M_22) symmetric: its adjugate over its
+    determinant (one division and no square root on the critical path, where a Cholesky
+    solve chains three of each); NaN where M is not positive definite (Sylvester), which no
+    physical robot's is."""
+    m00, m01, m02, m11, m12, m22 = m
+    r0, r1, r2 = r
     a00 = m11 * m22 - m12 * m12
     a01 = m02 * m12 - m01 * m22
     a02 = m01 * m12 - m02 * m11
@@ -262,15 +303,13 @@ def forward_dynamics_into(
     a12 = m01 * m02 - m00 * m12
     a22 = m00 * m11 - m01 * m01
     det = m00 * a00 + m01 * a01 + m02 * a02
-    if not (m00 > 0.0 and a22 > 0.0 and det > 0.0):  # not positive definite (Sylvester)
-        ddq_out[0], ddq_out[1], ddq_out[2] = math.nan, math.nan, math.nan
-        return status
+    if not (m00 > 0.0 and a22 > 0.0 and det > 0.0):
+        return math.nan, math.nan, math.nan
     rd = 1.0 / det
     z0 = (a00 * r0 + a01 * r1 + a02 * r2) * rd
     z1 = (a01 * r0 + a11 * r1 + a12 * r2) * rd
     z2 = (a02 * r0 + a12 * r1 + a22 * r2) * rd
-    ddq_out[0], ddq_out[1], ddq_out[2] = z0, z1, z2
-    return status
+    return z0, z1, z2
 
 
 def dynamics_batch(

@@ -54,6 +54,7 @@ from . import (
     bodies,
     chain_kinematics,
     control,
+    lanes,
     layout,
     loop,
     model_based,
@@ -73,6 +74,7 @@ __all__ = [
     "forward_dynamics",
     "dynamics_batch",
     "forward_dynamics_batch",
+    "forward_dynamics_lanes",
     "model_torque",
     "paper_model_terms",
     "paper_model_gravity",
@@ -90,6 +92,7 @@ COMPILE_MESSAGE = "delta-pin: compiling the batch kernels (first use, cached on 
 #: helper were a sixth of a dynamics call and a quarter of a plant step (docs/batch.md).
 _BORROWING: dict[str, frozenset[str]] = {
     cf.__name__: frozenset({"dynamics", "forward_dynamics_into", "position_into"}),
+    lanes.__name__: frozenset({"lane_ready", "pack_robot", "forward_lanes"}),
     passive.__name__: frozenset(passive.HELPERS),
     loop.__name__: frozenset({"friction_torque", "frictional_row", "_acc", "full_rk4",
                               "full_step", "simplified_code", "plant_period", "_run_one"}),
@@ -102,8 +105,9 @@ _BORROWING: dict[str, frozenset[str]] = {
 #: keeps the runtime: the same results, slower)
 _NRT_OPTION = hasattr(numba_options.DefaultOptions, "_nrt")
 _PARALLEL = frozenset(
-    {"dynamics_batch", "forward_dynamics_batch", "run_loop", "advance", "positions"}
-)
+    {"dynamics_batch", "forward_dynamics_batch", "forward_dynamics_lanes", "run_loop",
+     "advance", "positions"}
+)  # fmt: skip
 
 
 def _sources_digest() -> str:
@@ -115,8 +119,8 @@ def _sources_digest() -> str:
     import hashlib
 
     h = hashlib.sha256()
-    for mod in (layout, chain_kinematics, bodies, cf, control, loop, model_based, passive,
-                simplified, summary):  # fmt: skip
+    for mod in (layout, chain_kinematics, bodies, cf, lanes, control, loop, model_based,
+                passive, simplified, summary):  # fmt: skip
         h.update(Path(mod.__file__ or "").read_bytes())
     h.update(Path(__file__).read_bytes())
     return h.hexdigest()[:12]
@@ -131,8 +135,9 @@ _DIGEST = _sources_digest()
 #: optimised again in each caller: the kinematics and the rod geometry are inlined in the
 #: dynamics only, and called as one compiled copy each (:data:`_OUTLINED`) elsewhere.
 _INLINE = frozenset(
-    {"_row", "_empty", "_axial", "_body", "_axial_body", "_chain", "_rod", "_kinematics",
-     "_world_inertia"}
+    {"_row", "_empty", "_axial", "_body", "_axial_terms", "_add", "_chain", "_rod", "_rod_at",
+     "_arm_at", "_rates_at", "_kinematics", "_kinematics_at", "_world_inertia", "_platform",
+     "_chain_acc"}
 )  # fmt: skip
 #: The helpers (and their modules) that the platform position (once a control period, beside
 #: four dynamics calls) and the passive joints' damping (only with their friction) call as
@@ -148,6 +153,7 @@ _namespace: dict[str, Any] = {
     **vars(chain_kinematics),
     **vars(bodies),
     **vars(cf),
+    **vars(lanes),
 }
 _namespace["prange"] = numba.prange
 _ours: set[int] = set()
@@ -214,6 +220,9 @@ forward_dynamics_into = _compiled("forward_dynamics_into")
 forward_dynamics = _compiled("forward_dynamics")
 dynamics_batch = _compiled("dynamics_batch")
 forward_dynamics_batch = _compiled("forward_dynamics_batch")
+for _name in lanes.HELPERS:
+    _compiled(_name, lanes)
+forward_dynamics_lanes = _compiled("forward_dynamics_lanes", lanes)
 for _name in control.HELPERS:
     _compiled(_name, control)
 _simplified: dict[str, Any] = dict(vars(simplified))
