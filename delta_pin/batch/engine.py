@@ -471,7 +471,7 @@ def run_with(
     """Run ``configs`` (their plant, payload, friction, torque limit, max error; their
     ``controller`` is not used) under ``controller``, called once a control period for all
     the cases (:class:`BatchController`), with the compiled plants in between
-    (:func:`~delta_pin.batch.loop.advance`). The cases share one control grid (the same
+    (:func:`~delta_pin.batch.lockstep.advance`). The cases share one control grid (the same
     cycle, speed, rate and duration) and read their angles exactly (no encoder).
 
     Raises:

@@ -56,6 +56,7 @@ from . import (
     control,
     lanes,
     layout,
+    lockstep,
     loop,
     model_based,
     passive,
@@ -94,8 +95,12 @@ _BORROWING: dict[str, frozenset[str]] = {
     cf.__name__: frozenset({"dynamics", "forward_dynamics_into", "position_into"}),
     lanes.__name__: frozenset({"lane_ready", "pack_robot", "forward_lanes"}),
     passive.__name__: frozenset(passive.HELPERS),
-    loop.__name__: frozenset({"friction_torque", "frictional_row", "_acc", "full_rk4",
-                              "full_step", "simplified_code", "plant_period", "_run_one"}),
+    loop.__name__: frozenset({"friction_torque", "frictional_row", "_held", "_acc",
+                              "_stage_state", "_combine", "full_rk4", "_clip", "_settle",
+                              "full_step", "simplified_code", "plant_period", "_finish",
+                              "_control", "_run_one"}),
+    lockstep.__name__: frozenset({"_lanes_fit", "_block_step", "_block_period", "_run_block",
+                                  "_advance_block"}),
     control.__name__: frozenset(control.HELPERS),
     model_based.__name__: frozenset(model_based.HELPERS),
     summary.__name__: frozenset({"accumulate"}),
@@ -119,8 +124,8 @@ def _sources_digest() -> str:
     import hashlib
 
     h = hashlib.sha256()
-    for mod in (layout, chain_kinematics, bodies, cf, lanes, control, loop, model_based,
-                passive, simplified, summary):  # fmt: skip
+    for mod in (layout, chain_kinematics, bodies, cf, lanes, control, loop, lockstep,
+                model_based, passive, simplified, summary):  # fmt: skip
         h.update(Path(mod.__file__ or "").read_bytes())
     h.update(Path(__file__).read_bytes())
     return h.hexdigest()[:12]
@@ -149,6 +154,7 @@ _namespace: dict[str, Any] = {
     **vars(control),
     **vars(model_based),
     **vars(loop),
+    **vars(lockstep),
     **vars(passive),
     **vars(chain_kinematics),
     **vars(bodies),
@@ -241,8 +247,10 @@ for _name in passive.HELPERS:
     _namespace[_name] = _compiled(_name, passive, _outer, outlined=True)
 for _name in summary.HELPERS:
     _compiled(_name, summary)
-for _name in loop.HELPERS[:-2]:
+for _name in loop.HELPERS:
     _compiled(_name, loop)
-advance = _compiled("advance", loop)
 positions = _namespace["positions"]
-run_loop = _compiled("run_loop", loop)
+for _name in lockstep.HELPERS[:-2]:
+    _compiled(_name, lockstep)
+advance = _compiled("advance", lockstep)
+run_loop = _compiled("run_loop", lockstep)

@@ -1,7 +1,7 @@
-"""The batch engine's closed loop, robot by robot: the single-case runner's loop
-(:func:`delta_pin.sim.runner.run_closed_loop`) on plain arrays, in the subset of Python that
-numba compiles (:mod:`.kernels` compiles it with the dynamics and the controllers; as plain
-Python it is the twin the compiled build equals).
+"""The batch engine's closed loop, robot by robot (:mod:`.lockstep` runs N robots on it): the
+single-case runner's loop (:func:`delta_pin.sim.runner.run_closed_loop`) on plain arrays, in
+the subset of Python that numba compiles (:mod:`.kernels` compiles it with the dynamics and
+the controllers; as plain Python it is the twin the compiled build equals).
 
 At each control instant t_k: the encoder's reading of the state (its noise drawn beforehand
 in the same order as :class:`~delta_pin.dynamics.Encoder` draws it), the divergence check
@@ -45,9 +45,7 @@ __all__ = [
     "FULL",
     "SIMPLIFIED",
     "plant_period",
-    "advance",
     "positions",
-    "run_loop",
 ]
 
 RUNNING, DONE, TRACKING, STATE, TORQUE, JOINT_RANGE, KINEMATICS, CONTROLLER = range(8)
@@ -80,7 +78,7 @@ def friction_torque(fric: np.ndarray, dq: np.ndarray, out: np.ndarray) -> None:
 
 
 def frictional_row(fric: np.ndarray) -> bool:
-    """Whether a friction row (8,) (:func:`run_loop`'s ``fric[i]``) has a term: a motor's
+    """Whether a friction row (8,) (:func:`~.lockstep.run_loop`'s ``fric[i]``) has a term: a motor's
     viscous or Coulomb coefficient, or the passive joints' viscous one (index 6 is the
     smoothing velocity). Typed ``bool`` at its callers from the start: a local first bound
     to the literal ``False`` had every callee it was passed to compiled once more for
@@ -88,6 +86,40 @@ def frictional_row(fric: np.ndarray) -> bool:
     active: bool = (fric[0] != 0.0 or fric[1] != 0.0 or fric[2] != 0.0 or fric[3] != 0.0
                     or fric[4] != 0.0 or fric[5] != 0.0 or fric[7] != 0.0)  # fmt: skip
     return active
+
+
+def _held(
+    robot: np.ndarray,
+    q: np.ndarray,
+    dq: np.ndarray,
+    tau: np.ndarray,
+    fric: np.ndarray,
+    frictional: bool,
+    w: np.ndarray,
+) -> int:
+    """The torques [N m] the dynamics see at (q, dq) into w[7]: the held torques tau plus
+    the friction at dq, the motors' and, with fric[7] > 0, the passive joints'
+    (-fric[7] D(q) dq, :func:`~delta_pin.batch.passive.passive_damping`); the status of the
+    damping (OK without it). ``w`` (23, 3) the scratch (rows 6-7: the friction and the
+    torques; 19-21: D; 22: zeros)."""
+    t = w[7]
+    for j in range(3):
+        t[j] = tau[j]
+    if frictional:
+        friction_torque(fric, dq, w[6])
+        for j in range(3):
+            t[j] = tau[j] + w[6, j]
+        cp = fric[7]
+        if cp > 0.0:
+            dmat = w[19:22]
+            for j in range(3):
+                w[22, j] = 0.0
+            st = passive_damping(robot, q, w[22], dmat)
+            if st != OK:
+                return st
+            for j in range(3):
+                t[j] -= cp * (dmat[j, 0] * dq[0] + dmat[j, 1] * dq[1] + dmat[j, 2] * dq[2])
+    return OK
 
 
 def _acc(
@@ -100,29 +132,47 @@ def _acc(
     ddq: np.ndarray,
     w: np.ndarray,
 ) -> int:
-    """ddq [rad/s^2] under the held torques tau plus the friction at dq: the motors' and,
-    with fric[7] > 0, the passive joints' (-fric[7] D(q) dq,
-    :func:`~delta_pin.batch.passive.passive_damping`); ``w`` (23, 3) the scratch (rows
-    0-4: M, c, G; 5: X; 6-7: the friction and the torques; 19-21: D; 22: zeros)."""
-    t = tau
-    if frictional:
-        friction_torque(fric, dq, w[6])
-        t = w[7]
+    """ddq [rad/s^2] under the held torques tau plus the friction at dq (:func:`_held`);
+    ``w`` (23, 3) the scratch (rows 0-4: M, c, G; 5: X; 6-7, 19-22: :func:`_held`'s)."""
+    st = _held(robot, q, dq, tau, fric, frictional, w)
+    if st != OK:
         for j in range(3):
-            t[j] = tau[j] + w[6, j]
-        cp = fric[7]
-        if cp > 0.0:
-            dmat = w[19:22]
-            for j in range(3):
-                w[22, j] = 0.0
-            st = passive_damping(robot, q, w[22], dmat)
-            if st != OK:
-                for j in range(3):
-                    ddq[j] = math.nan
-                return st
-            for j in range(3):
-                t[j] -= cp * (dmat[j, 0] * dq[0] + dmat[j, 1] * dq[1] + dmat[j, 2] * dq[2])
-    return forward_dynamics_into(robot, q, dq, t, ddq, w[5], w[0:3], w[3], w[4])
+            ddq[j] = math.nan
+        return st
+    return forward_dynamics_into(robot, q, dq, w[7], ddq, w[5], w[0:3], w[3], w[4])
+
+
+def _stage_state(
+    q: np.ndarray,
+    dq: np.ndarray,
+    c: float,
+    kp: np.ndarray,
+    vp: np.ndarray,
+    qs: np.ndarray,
+    vs: np.ndarray,
+) -> None:
+    """An RK4 stage's state: vs = dq + c kp, qs = q + c vp (c: dt / 2 or dt; kp, vp: the
+    previous stage's acceleration and velocity)."""
+    for j in range(3):
+        vs[j] = dq[j] + c * kp[j]
+        qs[j] = q[j] + c * vp[j]
+
+
+def _combine(
+    q: np.ndarray,
+    dq: np.ndarray,
+    dt: float,
+    w: np.ndarray,
+    q_out: np.ndarray,
+    dq_out: np.ndarray,
+) -> None:
+    """RK4's step from the four stages' accelerations k1..k4 (``w`` rows 8-11)."""
+    k1, k2, k3, k4 = w[8], w[9], w[10], w[11]
+    sixth = dt / 6.0
+    for j in range(3):
+        k23 = k2[j] + 1.0 * k3[j]
+        q_out[j] = q[j] + dt * (dq[j] + sixth * (k1[j] + 1.0 * k23))
+        dq_out[j] = dq[j] + sixth * ((k1[j] + 2.0 * k23) + 1.0 * k4[j])
 
 
 def full_rk4(
@@ -146,29 +196,19 @@ def full_rk4(
     st = _acc(robot, q, dq, tau, fric, frictional, k1, w)
     if st != OK:
         return st
-    for j in range(3):
-        v2[j] = dq[j] + h * k1[j]
-        qs[j] = q[j] + h * dq[j]
+    _stage_state(q, dq, h, k1, dq, qs, v2)
     st = _acc(robot, qs, v2, tau, fric, frictional, k2, w)
     if st != OK:
         return st
-    for j in range(3):
-        v3[j] = dq[j] + h * k2[j]
-        qs[j] = q[j] + h * v2[j]
+    _stage_state(q, dq, h, k2, v2, qs, v3)
     st = _acc(robot, qs, v3, tau, fric, frictional, k3, w)
     if st != OK:
         return st
-    for j in range(3):
-        v4[j] = dq[j] + dt * k3[j]
-        qs[j] = q[j] + dt * v3[j]
+    _stage_state(q, dq, dt, k3, v3, qs, v4)
     st = _acc(robot, qs, v4, tau, fric, frictional, k4, w)
     if st != OK:
         return st
-    sixth = dt / 6.0
-    for j in range(3):
-        k23 = k2[j] + 1.0 * k3[j]
-        q_out[j] = q[j] + dt * (dq[j] + sixth * (k1[j] + 1.0 * k23))
-        dq_out[j] = dq[j] + sixth * ((k1[j] + 2.0 * k23) + 1.0 * k4[j])
+    _combine(q, dq, dt, w, q_out, dq_out)
     return OK
 
 
@@ -191,11 +231,31 @@ def full_step(
     :meth:`~delta_pin.dynamics.FullPlant.step`; a status of this module. ``w`` (23, 3) the
     scratch."""
     t, qn, dqn = w[16], w[17], w[18]
-    for j in range(3):
-        t[j] = min(max(tau[j], -limit), limit)
+    _clip(tau, limit, t)
     st = full_rk4(robot, q, dq, t, fric, frictional, dt, qn, dqn, w)
     if st != OK:
         return KINEMATICS
+    return _settle(q, dq, qn, dqn, q_lo, q_hi, limited)
+
+
+def _clip(tau: np.ndarray, limit: float, t: np.ndarray) -> None:
+    """t = tau clipped to +-limit [N m] (inf: none)."""
+    for j in range(3):
+        t[j] = min(max(tau[j], -limit), limit)
+
+
+def _settle(
+    q: np.ndarray,
+    dq: np.ndarray,
+    qn: np.ndarray,
+    dqn: np.ndarray,
+    q_lo: float,
+    q_hi: float,
+    limited: bool,
+) -> int:
+    """A plant step's end: the finiteness check of (qn, dqn) (:data:`STATE`, the state left
+    as it was), the joint-range check (:data:`JOINT_RANGE`, the state moved), else
+    :data:`RUNNING` and (q, dq) = (qn, dqn)."""
     if not math.isfinite(qn[0] + qn[1] + qn[2] + dqn[0] + dqn[1] + dqn[2]):
         return STATE
     if limited:
@@ -269,53 +329,6 @@ def plant_period(
     return code, t_plant, t_fail
 
 
-def advance(
-    plant_kind: int,
-    robots: np.ndarray,
-    plants: np.ndarray,
-    q: np.ndarray,
-    dq: np.ndarray,
-    tau: np.ndarray,
-    alive: np.ndarray,
-    loaded: np.ndarray,
-    k: int,
-    on: np.ndarray,
-    substeps: np.ndarray,
-    dt: np.ndarray,
-    limit: np.ndarray,
-    fric: np.ndarray,
-    q_range: np.ndarray,
-    work: np.ndarray,
-    status: np.ndarray,
-    t_plant: np.ndarray,
-    t_end: np.ndarray,
-) -> None:
-    """One control period of N robots under the torques tau (N, 3) [N m] (q, dq (N, 3)
-    in place; :func:`run_loop`'s arrays): the plant steps of each live robot, its status
-    and times when it fails (then ``alive[i]`` is cleared), the payload switch to period
-    k + 1 (``loaded[i]``). Used by :func:`delta_pin.batch.engine.run_with` between two
-    calls of a controller written in numpy."""
-    n_rob = q.shape[0]
-    for i in prange(n_rob):
-        if not alive[i]:
-            continue
-        side = loaded[i]
-        out9 = np.empty(9)
-        frictional = frictional_row(fric[i])
-        code, t, t_fail = plant_period(
-            plant_kind, robots[i, side], plants[i, side], q[i], dq[i], tau[i], substeps[i],
-            limit[i], fric[i], frictional, dt[i], q_range[i, 0], q_range[i, 1],
-            q_range[i, 2] == 1.0, work[i], out9, t_plant[i],
-        )  # fmt: skip
-        t_plant[i] = t
-        if code != RUNNING:
-            status[i] = code
-            alive[i] = False
-            t_end[i] = t_fail if t_fail >= 0.0 else t
-        elif k + 1 < on.shape[1] and on[i, k + 1] != loaded[i]:
-            loaded[i] = on[i, k + 1]
-
-
 def positions(
     robots: np.ndarray, loaded: np.ndarray, q: np.ndarray, alive: np.ndarray, x_out: np.ndarray
 ) -> None:
@@ -326,97 +339,6 @@ def positions(
     for i in prange(q.shape[0]):
         if alive[i]:
             position_into(robots[i, loaded[i]], q[i], zero, x_out[i])
-
-
-def run_loop(
-    plant_kind: int,
-    robots: np.ndarray,
-    plants: np.ndarray,
-    q0: np.ndarray,
-    ref_q: np.ndarray,
-    ref_dq: np.ndarray,
-    ref_of: np.ndarray,
-    n_periods: np.ndarray,
-    on: np.ndarray,
-    dt: np.ndarray,
-    substeps: np.ndarray,
-    limit: np.ndarray,
-    fric: np.ndarray,
-    q_range: np.ndarray,
-    max_error: np.ndarray,
-    resolution: np.ndarray,
-    noisy: bool,
-    noise_q: np.ndarray,
-    noise_dq: np.ndarray,
-    kind: np.ndarray,
-    gains: np.ndarray,
-    state: np.ndarray,
-    knots: np.ndarray,
-    start: np.ndarray,
-    inv_h: np.ndarray,
-    coef: np.ndarray,
-    active: np.ndarray,
-    rec_q: np.ndarray,
-    rec_qt: np.ndarray,
-    rec_dq: np.ndarray,
-    rec_tau: np.ndarray,
-    rec_x: np.ndarray,
-    rec_terms: np.ndarray,
-    status: np.ndarray,
-    n_done: np.ndarray,
-    q_end: np.ndarray,
-    t_end: np.ndarray,
-    ref_ddq: np.ndarray,
-    model: np.ndarray,
-    summary: bool,
-    ref_x: np.ndarray,
-    win: np.ndarray,
-    n_win: np.ndarray,
-    acc: np.ndarray,
-) -> None:
-    """N closed-loop runs on the full plant (``plant_kind`` :data:`FULL`) or the simplified
-    plant (:data:`SIMPLIFIED`), one robot per parallel iteration.
-
-    Per robot i: robots[i, 0 / 1] the full plant's robot arrays without / with the payload
-    (:mod:`.closed_form`), plants[i, 0 / 1] the simplified plant's arrays
-    (:func:`~delta_pin.batch.simplified.plant_array`; then dt, the torque limit, friction
-    and the joint range are read from them, not from dt, limit, fric, q_range); q0[i] the
-    start (at rest); ref_q, ref_dq[ref_of[i]] the reference [rad], [rad/s] on the control
-    grid, n_periods[i] of its samples used; on[i, k] the payload flag of period k; dt[i]
-    the plant step [s], substeps[i] plant steps a period; limit[i] the torque limit [N m]
-    (inf: none); fric[i] (8,) the friction (all zero: none); q_range[i] = (q_min, q_max,
-    1.0 when checked) [rad]; max_error[i] the divergence threshold [rad] (inf: none);
-    resolution[i] the encoder step [rad] (0: exact), with ``noisy`` noise_q[i, k] and
-    noise_dq[i, k] its noise [rad], [rad/s] (N, periods, 3); kind[i], gains[i], state[i] the
-    controller (:mod:`.control`), the BSNN tables shared; for the model-based ones
-    (:mod:`.model_based`) model[i] their model's array and ref_ddq[ref_of[i]] the
-    reference's accelerations [rad/s^2]. Outputs per period k < n_done[i]:
-    the measured angles rec_q and velocities rec_dq, the true angles rec_qt, the torque
-    rec_tau, the platform centre rec_x and the controller's two terms rec_terms[i, k, 0/1]
-    (feedback, then compensation, integral or the model's term); status[i] a code of this
-    module; q_end[i] the true angles and velocities (6,) [rad, rad/s] where the run
-    stopped, t_end[i] the plant's time there [s] (the plant steps' dt summed, as the plants
-    count it).
-
-    With ``summary`` nothing is recorded (the rec_* arrays may be of any size): instead
-    acc[i] accumulates the metrics (:func:`~delta_pin.batch.summary.accumulate`, the
-    reference's platform centre ref_x [m] and its windows win[r] (W, 4), n_win[r] of them;
-    the platform centre of the simplified plant's angles from robots[i, 0]'s lengths).
-    """
-    n_rob = q0.shape[0]
-    for i in prange(n_rob):
-        scratch = np.zeros((44, 3))  # the robot's state, readings, errors, torques, work
-        for j in range(3):  # the true angles (row 1, the velocities: zeros), one by one:
-            scratch[0, j] = q0[i, j]  # an array assignment compiles numba's string code
-        # np.int64: numba types i as int64 when it types the loop, then as uint64 in the
-        # parallel body it outlines (and would compile _run_one twice, tests/batch)
-        _run_one(
-            np.int64(i), scratch, plant_kind, robots, plants, q0, ref_q, ref_dq, ref_of,
-            n_periods, on, dt, substeps, limit, fric, q_range, max_error, resolution, noisy,
-            noise_q, noise_dq, kind, gains, state, knots, start, inv_h, coef, active, rec_q,
-            rec_qt, rec_dq, rec_tau, rec_x, rec_terms, status, n_done, q_end, t_end, ref_ddq,
-            model, summary, ref_x, win, n_win, acc,
-        )  # fmt: skip
 
 
 def _run_one(
@@ -467,17 +389,14 @@ def _run_one(
     n_win: np.ndarray,
     acc: np.ndarray,
 ) -> None:
-    """Robot i of :func:`run_loop` (its arguments), in the robot's ``scratch`` (44, 3): rows
-    0-1 the true angles and velocities (q0[i] and zeros at the start), then the readings,
-    errors, torque, the controller's terms, X, the plant's and the model's work, zeros
-    (compiled without numba's runtime: no array here is reference counted, :mod:`.kernels`)."""
+    """Robot i of :func:`~.lockstep.run_loop` (its arguments), in the robot's ``scratch``
+    (44, 3): rows 0-1 the true angles and velocities (q0[i] and zeros at the start), then
+    the readings, errors, torque, the controller's terms, X, the plant's and the model's
+    work, zeros (compiled without numba's runtime: no array here is reference counted,
+    :mod:`.kernels`)."""
     q, dq = scratch[0], scratch[1]
-    qm, dqm, e, de = scratch[2], scratch[3], scratch[4], scratch[5]
-    tau, terms, x = scratch[6], scratch[7:9], scratch[9]
     out9 = scratch[10:13].reshape(9)
     work = scratch[13:36]
-    mwork = scratch[36:43]
-    zero = scratch[43]
     r = ref_of[i]
     n = n_periods[i]
     loaded = on[i, 0]
@@ -490,57 +409,21 @@ def _run_one(
     t_plant, t_fail = 0.0, -1.0
     k = np.int64(0)  # not the literal 0: accumulate(..., k) would compile for both
     while k < n:
-        for j in range(3):
-            qm[j], dqm[j] = q[j], dq[j]
-            if noisy:
-                qm[j] += noise_q[i, k, j]
-                dqm[j] += noise_dq[i, k, j]
-            if resolution[i] > 0.0:
-                qm[j] = np.round(qm[j] / resolution[i]) * resolution[i]
-        err = 0.0
-        for j in range(3):
-            d = ref_q[r, k, j] - q[j]
-            err += d * d
-        if not err <= lim2:
-            code = STATE if not math.isfinite(q[0] + q[1] + q[2]) else TRACKING
+        code = _control(
+            i, k, r, scratch, plant_kind, robot, lim2, ref_q, ref_dq, resolution, noisy,
+            noise_q, noise_dq, kind, gains, state, knots, start, inv_h, coef, active, ref_ddq,
+            model, summary, ref_x, win, n_win, acc, rec_q, rec_qt, rec_dq, rec_tau, rec_x,
+            rec_terms,
+        )  # fmt: skip
+        if code != RUNNING:
             break
-        for j in range(3):
-            e[j] = ref_q[r, k, j] - qm[j]
-            de[j] = ref_dq[r, k, j] - dqm[j]
-        ok = True
-        if kind[i] == PD:
-            pd_torque(e, de, gains[i], tau, terms)
-        elif kind[i] == PID:
-            ok = pid_torque(e, de, gains[i], state[i], tau, terms)
-        elif kind[i] == PD_BSNN:
-            ok = pdbsnn_torque(e, de, gains[i], state[i], knots, start, inv_h, coef,
-                               active, tau, terms)  # fmt: skip
-        elif model_torque(kind[i] == COMPUTED_TORQUE, gains[i], model[i], qm, dqm, e, de,
-                          ref_ddq[r, k], tau, terms, mwork) != OK:  # fmt: skip
-            code = KINEMATICS  # the controller's model left its kinematics
-            break
-        if not ok:
-            code = CONTROLLER
-            break
-        if not math.isfinite(tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]):
-            code = TORQUE
-            break
-        if plant_kind == FULL or summary:
-            position_into(robot, q, zero, x)
-        if summary:
-            accumulate(acc[i], ref_x[r, k], ref_q[r, k], q, x, tau, win[r], n_win[r], k)
-        else:
-            for j in range(3):
-                rec_q[i, k, j], rec_qt[i, k, j], rec_dq[i, k, j] = qm[j], q[j], dqm[j]
-                rec_tau[i, k, j], rec_x[i, k, j] = tau[j], x[j]
-                rec_terms[i, k, 0, j], rec_terms[i, k, 1, j] = terms[0, j], terms[1, j]
         k += 1
         if k == n:
             break
         lo, hi, checked = q_range[i, 0], q_range[i, 1], q_range[i, 2] == 1.0
         code, t_plant, t_fail = plant_period(
-            plant_kind, robot, pa, q, dq, tau, substeps[i], limit[i], fric[i], frictional,
-            dt[i], lo, hi, checked, work, out9, t_plant,
+            plant_kind, robot, pa, q, dq, scratch[6], substeps[i], limit[i], fric[i],
+            frictional, dt[i], lo, hi, checked, work, out9, t_plant,
         )  # fmt: skip
         if code != RUNNING:
             break
@@ -549,6 +432,24 @@ def _run_one(
             side = 1 if loaded else 0
             robot = robots[i, side]
             pa = plants[i, side]
+    _finish(i, code, k, q, dq, t_plant, t_fail, status, n_done, q_end, t_end)
+
+
+def _finish(
+    i: int,
+    code: int,
+    k: int,
+    q: np.ndarray,
+    dq: np.ndarray,
+    t_plant: float,
+    t_fail: float,
+    status: np.ndarray,
+    n_done: np.ndarray,
+    q_end: np.ndarray,
+    t_end: np.ndarray,
+) -> None:
+    """Robot i's run ended after k control periods with ``code`` (:data:`RUNNING`: it
+    completed): its status, periods done, final state and the plant's time [s]."""
     n_done[i] = k
     status[i] = DONE if code == RUNNING else code
     for j in range(3):
@@ -556,11 +457,101 @@ def _run_one(
     t_end[i] = t_fail if t_fail >= 0.0 else t_plant
 
 
+def _control(
+    i: int,
+    k: int,
+    r: int,
+    scratch: np.ndarray,
+    plant_kind: int,
+    robot: np.ndarray,
+    lim2: float,
+    ref_q: np.ndarray,
+    ref_dq: np.ndarray,
+    resolution: np.ndarray,
+    noisy: bool,
+    noise_q: np.ndarray,
+    noise_dq: np.ndarray,
+    kind: np.ndarray,
+    gains: np.ndarray,
+    state: np.ndarray,
+    knots: np.ndarray,
+    start: np.ndarray,
+    inv_h: np.ndarray,
+    coef: np.ndarray,
+    active: np.ndarray,
+    ref_ddq: np.ndarray,
+    model: np.ndarray,
+    summary: bool,
+    ref_x: np.ndarray,
+    win: np.ndarray,
+    n_win: np.ndarray,
+    acc: np.ndarray,
+    rec_q: np.ndarray,
+    rec_qt: np.ndarray,
+    rec_dq: np.ndarray,
+    rec_tau: np.ndarray,
+    rec_x: np.ndarray,
+    rec_terms: np.ndarray,
+) -> int:
+    """Control instant k of robot i (its reference r, its ``scratch`` as in
+    :func:`_run_one`, ``robot`` its robot array now, lim2 the squared divergence threshold
+    [rad^2]): the encoder's reading, the divergence check, the controller into
+    scratch[6], the torque check, the record or the metrics. :data:`RUNNING`, or the
+    status that ends the run."""
+    q, dq = scratch[0], scratch[1]
+    qm, dqm, e, de = scratch[2], scratch[3], scratch[4], scratch[5]
+    tau, terms, x = scratch[6], scratch[7:9], scratch[9]
+    mwork = scratch[36:43]
+    zero = scratch[43]
+    for j in range(3):
+        qm[j], dqm[j] = q[j], dq[j]
+        if noisy:
+            qm[j] += noise_q[i, k, j]
+            dqm[j] += noise_dq[i, k, j]
+        if resolution[i] > 0.0:
+            qm[j] = np.round(qm[j] / resolution[i]) * resolution[i]
+    err = 0.0
+    for j in range(3):
+        d = ref_q[r, k, j] - q[j]
+        err += d * d
+    if not err <= lim2:
+        return STATE if not math.isfinite(q[0] + q[1] + q[2]) else TRACKING
+    for j in range(3):
+        e[j] = ref_q[r, k, j] - qm[j]
+        de[j] = ref_dq[r, k, j] - dqm[j]
+    ok = True
+    if kind[i] == PD:
+        pd_torque(e, de, gains[i], tau, terms)
+    elif kind[i] == PID:
+        ok = pid_torque(e, de, gains[i], state[i], tau, terms)
+    elif kind[i] == PD_BSNN:
+        ok = pdbsnn_torque(e, de, gains[i], state[i], knots, start, inv_h, coef, active, tau,
+                           terms)  # fmt: skip
+    elif model_torque(kind[i] == COMPUTED_TORQUE, gains[i], model[i], qm, dqm, e, de,
+                      ref_ddq[r, k], tau, terms, mwork) != OK:  # fmt: skip
+        return KINEMATICS  # the controller's model left its kinematics
+    if not ok:
+        return CONTROLLER
+    if not math.isfinite(tau[0] * tau[0] + tau[1] * tau[1] + tau[2] * tau[2]):
+        return TORQUE
+    if plant_kind == FULL or summary:
+        position_into(robot, q, zero, x)
+    if summary:
+        accumulate(acc[i], ref_x[r, k], ref_q[r, k], q, x, tau, win[r], n_win[r], k)
+    else:
+        for j in range(3):
+            rec_q[i, k, j], rec_qt[i, k, j], rec_dq[i, k, j] = qm[j], q[j], dqm[j]
+            rec_tau[i, k, j], rec_x[i, k, j] = tau[j], x[j]
+            rec_terms[i, k, 0, j], rec_terms[i, k, 1, j] = terms[0, j], terms[1, j]
+    return RUNNING
+
+
 #: ``range`` here; ``numba.prange`` in the compiled loop.
 prange = range
 
 #: The functions :mod:`.kernels` compiles, in order (each may call the ones before).
 HELPERS: tuple[str, ...] = (
-    "friction_torque", "frictional_row", "_acc", "full_rk4", "full_step", "simplified_code",
-    "plant_period", "_run_one", "positions", "advance", "run_loop",
+    "friction_torque", "frictional_row", "_held", "_acc", "_stage_state", "_combine",
+    "full_rk4", "_clip", "_settle", "full_step", "simplified_code", "plant_period", "_finish",
+    "_control", "_run_one", "positions",
 )  # fmt: skip

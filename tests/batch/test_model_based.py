@@ -17,7 +17,7 @@ import pytest
 from test_engine import compare, compare_motors, motors, same_metrics, single
 
 import controllers
-from delta_pin.batch import loop, model_based
+from delta_pin.batch import lockstep, loop, model_based
 from delta_pin.batch import simplified as sp
 from delta_pin.batch.control import controller_arrays
 from delta_pin.batch.engine import (
@@ -315,7 +315,7 @@ def test_a_model_that_loses_its_kinematics_stops_the_run_there(kind: str) -> Non
 
 def test_the_compiled_loop_is_its_plain_python_twin(monkeypatch: pytest.MonkeyPatch) -> None:
     """The whole loop with the model-based controllers, numba against CPython running
-    loop.run_loop as written: the same bits on both plants and both models."""
+    lockstep.run_loop as written: the same bits on both plants and both models."""
     from delta_pin.batch import kernels
 
     configs = [
@@ -333,7 +333,7 @@ def test_the_compiled_loop_is_its_plain_python_twin(monkeypatch: pytest.MonkeyPa
     for p in cases:
         (compiled,) = _run_chunk([p])
         with monkeypatch.context() as m:
-            m.setattr(kernels, "run_loop", loop.run_loop)
+            m.setattr(kernels, "run_loop", lockstep.run_loop)
             (twin,) = _run_chunk([p])
         a, b = compiled.result, twin.result
         assert a is not None and b is not None and len(a) == len(b) == 41

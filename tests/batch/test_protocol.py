@@ -32,12 +32,19 @@ class NumpyPD:
         return self.kp * (q_d - q) + self.kd * (dq_d - dq)
 
 
+#: Payloads [kg] and torque limits [N m]: the first three one robot per thread, all ten by
+#: blocks on the lanes (delta_pin.batch.lockstep) on the full plant.
+PAYLOADS = ((0.5, None), (1.5, 6.0), (1.0, None), (0.2, 3.0), (0.8, None), (1.2, None),
+            (0.3, 4.0), (0.6, None), (1.4, None), (0.9, 5.0))  # fmt: skip
+
+
+@pytest.mark.parametrize("n", [3, 10])
 @pytest.mark.parametrize("plant", ["full", "simplified"])
-def test_a_numpy_pd_gives_the_built_in_pd_s_result(plant: str) -> None:
+def test_a_numpy_pd_gives_the_built_in_pd_s_result(plant: str, n: int) -> None:
     configs = [
         RunConfig(plant=plant, controller="pd", scenario=2, payload_schedule="always",
                   payload_mass_kg=m, torque_limit_Nm=lim, duration_s=0.5)
-        for m, lim in ((0.5, None), (1.5, 6.0), (1.0, None))
+        for m, lim in PAYLOADS[:n]
     ]  # fmt: skip
     pd = controllers.make_controller("pd")
     mine = NumpyPD(pd.kp, pd.kd)
