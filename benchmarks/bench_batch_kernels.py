@@ -19,6 +19,7 @@ import tempfile
 import time
 import timeit
 from pathlib import Path
+from typing import Any
 
 import numba
 import numpy as np
@@ -45,6 +46,7 @@ def cold_compile() -> float:
         "s = np.empty(n, dtype=np.int64); m = np.empty((n, 3, 3))\n"
         "kn.dynamics_batch(r[None], q, q, m, o, o.copy(), o.copy(), s)\n"
         "kn.forward_dynamics_batch(r[None], q, q, q, o, o.copy(), s)\n"
+        "kn.forward_dynamics_lanes(r[None], q, q, q, o, o.copy(), s)\n"
         "kn.forward_dynamics(r, q[0], q[0], q[0], o[0], o[1])\n"
         "kn.mass_matrix(r, q[0], m[0]); kn.bias(r, q[0], q[0], o[0])\n"
         "kn.gravity(r, q[0], o[0]); kn.platform_position(r, q[0], o[0])\n"
@@ -79,6 +81,7 @@ def main() -> None:
     t = time.perf_counter()
     kn.dynamics_batch(r[None], q[:2], dq[:2], m[:2], b[:2], g[:2], x[:2], status[:2])
     kn.forward_dynamics_batch(r[None], q[:2], dq[:2], tau[:2], ddq[:2], x[:2], status[:2])
+    kn.forward_dynamics_lanes(r[None], q[:2], dq[:2], tau[:2], ddq[:2], x[:2], status[:2])
     kn.dynamics(r, q[0], dq[0], m[0], b[0], g[0], x[0])
     kn.forward_dynamics(r, q[0], dq[0], tau[0], ddq[0], x[0])
     print(f"first calls (cache load or compile): {time.perf_counter() - t:.2f} s")
@@ -106,13 +109,19 @@ def main() -> None:
         fm._key = None
         fm.gravity(q0)
 
-    def one_thread() -> float:
+    def one_thread(call: Any) -> float:
         threads = numba.get_num_threads()
         numba.set_num_threads(1)
         try:
-            return best(lambda: kn.dynamics_batch(r[None], q, dq, m, b, g, x, status), 1, 5) / n
+            return best(call, 1, 5) / n
         finally:
             numba.set_num_threads(threads)
+
+    def forward_batch() -> None:
+        kn.forward_dynamics_batch(r[None], q, dq, tau, ddq, x, status)
+
+    def forward_lanes() -> None:
+        kn.forward_dynamics_lanes(r[None], q, dq, tau, ddq, x, status)
 
     rows = [
         (
@@ -129,11 +138,14 @@ def main() -> None:
             f"kernel: dynamics_batch, N={n} (prange)",
             best(lambda: kn.dynamics_batch(r[None], q, dq, m, b, g, x, status), 1, 5) / n,
         ),
-        (f"kernel: dynamics_batch, N={n}, 1 thread", one_thread()),
         (
-            f"kernel: forward_dynamics_batch, N={n}",
-            best(lambda: kn.forward_dynamics_batch(r[None], q, dq, tau, ddq, x, status), 1, 5) / n,
+            f"kernel: dynamics_batch, N={n}, 1 thread",
+            one_thread(lambda: kn.dynamics_batch(r[None], q, dq, m, b, g, x, status)),
         ),
+        (f"kernel: forward_dynamics_batch, N={n}", best(forward_batch, 1, 5) / n),
+        (f"kernel: forward_dynamics_batch, N={n}, 1 thread", one_thread(forward_batch)),
+        (f"kernel: forward_dynamics_lanes, N={n}", best(forward_lanes, 1, 5) / n),
+        (f"kernel: forward_dynamics_lanes, N={n}, 1 thread", one_thread(forward_lanes)),
         ("python twin: M, C dq, G, X", best(lambda: cf.dynamics(r, q0, dq0, m0, b0, g0, x0), 200)),
         ("FullModel: M_r, C_r dq, G_r", best(pin_terms, 300)),
         ("FullModel: M_r only", best(pin_mass, 300)),
@@ -149,6 +161,13 @@ def main() -> None:
     print(f"FullModel / kernel (M, C dq, G), one call: {pin_terms_cost / one:.0f}x")
     plant_cost = named["FullPlant.forward_dynamics"]
     print(f"FullPlant.forward_dynamics / kernel forward dynamics: {plant_cost / rows[1][1]:.0f}x")
+    lanes_gain = (named[f"kernel: forward_dynamics_batch, N={n}, 1 thread"]
+                  / named[f"kernel: forward_dynamics_lanes, N={n}, 1 thread"])  # fmt: skip
+    print(f"forward dynamics, one thread: state by state / 16 lanes: {lanes_gain:.1f}x")
+    lanes_ddq = np.empty((n, 3))
+    kn.forward_dynamics_lanes(r[None], q, dq, tau, lanes_ddq, x, status)
+    kn.forward_dynamics_batch(r[None], q, dq, tau, ddq, x, status)
+    assert np.array_equal(lanes_ddq, ddq)  # the same bits
     worst = [0.0, 0.0, 0.0]
     for i in range(0, n, max(1, n // 200)):
         ref = (fm.mass_matrix(q[i]), fm.coriolis_matrix(q[i], dq[i]) @ dq[i], fm.gravity(q[i]))

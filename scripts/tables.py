@@ -1074,7 +1074,12 @@ def kernel_cost() -> str:
     kernel = ops["kernel: M, C dq, G, X (one call)"]
     forward = ops["kernel: forward dynamics"]
     worst = data["largest_relative_difference_to_full_model"]
+    n = data["states"]
+    per_state = ops[f"kernel: forward_dynamics_batch, N={n}, 1 thread"]
+    lanes = ops[f"kernel: forward_dynamics_lanes, N={n}, 1 thread"]
     lines = [
+        f"- On one thread the lane kernel's forward dynamics, 16 states a vector loop, costs "
+        f"{per_state / lanes:.1f} times less than state by state, to the same bits.",
         f"- FullModel's three terms cost {ops['FullModel: M_r, C_r dq, G_r'] / kernel:.0f} times "
         f"one Python call of the kernel, `FullPlant.forward_dynamics` "
         f"{ops['FullPlant.forward_dynamics'] / forward:.0f} times the kernel's forward dynamics "
