@@ -2,7 +2,8 @@
 
 A batch is a list of :class:`~delta_pin.sim.config.RunConfig`. The cases the compiled loop
 covers (:func:`unbatchable` says why another is not) run in one call of
-:func:`~delta_pin.batch.kernels.run_full` per chunk, one robot per thread; the others run on
+:func:`~delta_pin.batch.kernels.run_loop` per chunk (:mod:`~delta_pin.batch.lockstep`: by
+blocks of 8 to 16 robots on the lanes, or one robot per thread); the others run on
 the single-case path (:func:`~delta_pin.sim.runner.run_closed_loop`), and each outcome says
 which engine ran it. A case's result is a :class:`~delta_pin.sim.results.RunResult` built
 from the recorded signals as the single-case runner builds it, so its metrics are computed

@@ -26,6 +26,7 @@ Signatures (float64 arrays, C-contiguous; ``robot`` from
     forward_dynamics(robot, q, dq, tau, ddq_out, x_out)
     dynamics_batch(robots, q, dq, m_out, b_out, g_out, x_out, status_out)       (None)
     forward_dynamics_batch(robots, q, dq, tau, ddq_out, x_out, status_out)      (None)
+    forward_dynamics_lanes(robots, q, dq, tau, ddq_out, x_out, status_out)      (None)
 
 and the controllers' (:mod:`.model_based`, :func:`~.simplified.model_terms`,
 :func:`~.simplified.model_gravity`): ``model_torque``, ``paper_model_terms``,
@@ -93,7 +94,7 @@ COMPILE_MESSAGE = "delta-pin: compiling the batch kernels (first use, cached on 
 #: helper were a sixth of a dynamics call and a quarter of a plant step (docs/batch.md).
 _BORROWING: dict[str, frozenset[str]] = {
     cf.__name__: frozenset({"dynamics", "forward_dynamics_into", "position_into"}),
-    lanes.__name__: frozenset({"lane_ready", "pack_robot", "forward_lanes"}),
+    lanes.__name__: frozenset({"lane_ready", "pack_robot", "forward_lanes", "_block"}),
     passive.__name__: frozenset(passive.HELPERS),
     loop.__name__: frozenset({"friction_torque", "frictional_row", "_held", "_acc",
                               "_stage_state", "_combine", "full_rk4", "_clip", "_settle",

@@ -22,7 +22,7 @@ import numpy as np
 
 from .bodies import _arm_at, _axial, _axial_terms, _empty, _rates_at, _rod_at
 from .chain_kinematics import _kinematics_at
-from .closed_form import Acc, _platform, _rows, _solve, _states, forward_dynamics
+from .closed_form import Acc, _platform, _rows, _solve, _states, forward_dynamics_into
 from .layout import CHAIN_SIZE, CHAINS_AT, CROSS_AT, OK, ROBOT_SIZE, ROD_AT, SHAPE
 
 __all__ = [
@@ -156,47 +156,78 @@ def forward_dynamics_lanes(
     ):
         return SHAPE
     shared = robots.shape[0] == 1
-    ready_all = lane_ready(robots[0]) if shared else False
-    template = np.empty(ROBOT_SIZE * LANES)
+    template = np.empty(ROBOT_SIZE * LANES)  # the shared robot in every lane, packed once
+    ready_all = False
     if shared:
+        ready_all = lane_ready(robots[0])
         for ln in range(LANES):
             pack_robot(robots[0], template, ln)
     for b in prange((n + LANES - 1) // LANES):
-        i0 = b * LANES
-        ready = ready_all
-        rblk = template
-        if not shared:
-            rblk = np.empty(ROBOT_SIZE * LANES)
-            ready = True
-            for ln in range(LANES):
-                i = min(i0 + ln, n - 1)  # the last block's spare lanes repeat its last state
-                ready = ready and lane_ready(robots[i])
-                pack_robot(robots[i], rblk, ln)
-        if not ready:
-            for i in range(i0, min(i0 + LANES, n)):
-                robot = robots[0] if shared else robots[i]
-                status_out[i] = forward_dynamics(robot, q[i], dq[i], tau[i], ddq_out[i], x_out[i])
-            continue
+        # each block its own scratch: a shared array's reference count, touched by both
+        # threads at every block, cost the second thread its gain (docs/batch.md)
+        rblk = np.empty(ROBOT_SIZE * LANES)
         sblk = np.empty(STATE_ROWS * LANES)
-        for ln in range(LANES):
-            i = min(i0 + ln, n - 1)
-            for j in range(3):
-                sblk[(SC_AT + j) * LANES + ln] = math.sin(q[i, j])
-                sblk[(SC_AT + 3 + j) * LANES + ln] = math.cos(q[i, j])
-                sblk[(DQ_AT + j) * LANES + ln] = dq[i, j]
-                sblk[(TAU_AT + j) * LANES + ln] = tau[i, j]
-        forward_lanes(rblk, sblk)
-        for ln in range(min(LANES, n - i0)):
-            i = i0 + ln
-            for j in range(3):
-                ddq_out[i, j] = sblk[(DDQ_AT + j) * LANES + ln]
-                x_out[i, j] = sblk[(X_AT + j) * LANES + ln]
-            status_out[i] = int(sblk[STATUS_AT * LANES + ln])
+        work = np.empty((5, 3))
+        _block(b * LANES, robots, shared, ready_all, template, q, dq, tau, ddq_out, x_out,
+               status_out, rblk, sblk, work)  # fmt: skip
     return OK
+
+
+def _block(
+    i0: int,
+    robots: np.ndarray,
+    shared: bool,
+    ready_all: bool,
+    template: np.ndarray,
+    q: np.ndarray,
+    dq: np.ndarray,
+    tau: np.ndarray,
+    ddq_out: np.ndarray,
+    x_out: np.ndarray,
+    status_out: np.ndarray,
+    rblk: np.ndarray,
+    sblk: np.ndarray,
+    work: np.ndarray,
+) -> None:
+    """States i0 to i0 + 15 of :func:`forward_dynamics_lanes` (its arguments; ``template``
+    the shared robot packed, ``rblk``, ``sblk`` and ``work`` (5, 3) this block's scratch;
+    borrowed arrays, nothing counted)."""
+    n = q.shape[0]
+    ready = ready_all
+    if shared:
+        for j in range(ROBOT_SIZE * LANES):
+            rblk[j] = template[j]
+    else:
+        ready = True
+        for ln in range(LANES):
+            i = min(i0 + ln, n - 1)  # the last block's spare lanes repeat its last state
+            ready = ready and lane_ready(robots[i])
+            pack_robot(robots[i], rblk, ln)
+    if not ready:
+        for i in range(i0, min(i0 + LANES, n)):
+            robot = robots[0] if shared else robots[i]
+            m, b, g = work[0:3], work[3], work[4]
+            status_out[i] = forward_dynamics_into(robot, q[i], dq[i], tau[i], ddq_out[i],
+                                                  x_out[i], m, b, g)  # fmt: skip
+        return
+    for ln in range(LANES):
+        i = min(i0 + ln, n - 1)
+        for j in range(3):
+            sblk[(SC_AT + j) * LANES + ln] = math.sin(q[i, j])
+            sblk[(SC_AT + 3 + j) * LANES + ln] = math.cos(q[i, j])
+            sblk[(DQ_AT + j) * LANES + ln] = dq[i, j]
+            sblk[(TAU_AT + j) * LANES + ln] = tau[i, j]
+    forward_lanes(rblk, sblk)
+    for ln in range(min(LANES, n - i0)):
+        i = i0 + ln
+        for j in range(3):
+            ddq_out[i, j] = sblk[(DDQ_AT + j) * LANES + ln]
+            x_out[i, j] = sblk[(X_AT + j) * LANES + ln]
+        status_out[i] = int(sblk[STATUS_AT * LANES + ln])
 
 
 #: ``range`` here; ``numba.prange`` in the compiled driver.
 prange = range
 
 #: The functions :mod:`.kernels` compiles, in order (each may call the ones before).
-HELPERS: tuple[str, ...] = ("lane_ready", "pack_robot", "_chain_acc", "forward_lanes")
+HELPERS: tuple[str, ...] = ("lane_ready", "pack_robot", "_chain_acc", "forward_lanes", "_block")
