@@ -163,8 +163,9 @@ def forward_dynamics_lanes(
         for ln in range(LANES):
             pack_robot(robots[0], template, ln)
     for b in prange((n + LANES - 1) // LANES):
-        # each block its own scratch: a shared array's reference count, touched by both
-        # threads at every block, cost the second thread its gain (docs/batch.md)
+        # the packed robot goes to the borrowing helper as it is: bound to a local here, its
+        # reference count, touched by both threads at every block, cost the second thread
+        # its gain (docs/batch.md)
         rblk = np.empty(ROBOT_SIZE * LANES)
         sblk = np.empty(STATE_ROWS * LANES)
         work = np.empty((5, 3))
@@ -190,14 +191,11 @@ def _block(
     work: np.ndarray,
 ) -> None:
     """States i0 to i0 + 15 of :func:`forward_dynamics_lanes` (its arguments; ``template``
-    the shared robot packed, ``rblk``, ``sblk`` and ``work`` (5, 3) this block's scratch;
-    borrowed arrays, nothing counted)."""
+    the shared robot packed; ``rblk`` (each state's robot packed, unless shared), ``sblk``
+    and ``work`` (5, 3) this block's scratch; borrowed arrays, nothing counted)."""
     n = q.shape[0]
     ready = ready_all
-    if shared:
-        for j in range(ROBOT_SIZE * LANES):
-            rblk[j] = template[j]
-    else:
+    if not shared:
         ready = True
         for ln in range(LANES):
             i = min(i0 + ln, n - 1)  # the last block's spare lanes repeat its last state
@@ -217,7 +215,7 @@ def _block(
             sblk[(SC_AT + 3 + j) * LANES + ln] = math.cos(q[i, j])
             sblk[(DQ_AT + j) * LANES + ln] = dq[i, j]
             sblk[(TAU_AT + j) * LANES + ln] = tau[i, j]
-    forward_lanes(rblk, sblk)
+    forward_lanes(template if shared else rblk, sblk)
     for ln in range(min(LANES, n - i0)):
         i = i0 + ln
         for j in range(3):
