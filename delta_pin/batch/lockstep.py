@@ -356,37 +356,45 @@ def run_loop(
     the platform centre of the simplified plant's angles from robots[i, 0]'s lengths).
     """
     n_rob = q0.shape[0]
-    if _lanes_fit(plant_kind, robots, n_rob):
-        n_blocks = (n_rob + LANES - 1) // LANES
-        for b in prange(n_blocks):  # blocks of as many robots as can be (8 to 16 each)
-            i0 = (b * n_rob) // n_blocks
-            nl = ((b + 1) * n_rob) // n_blocks - i0
-            scratch = np.zeros((LANES, 44, 3))  # each robot's, as _run_one's
+    blocks = _lanes_fit(plant_kind, robots, n_rob)
+    # one parallel loop over blocks or robots (two loops compiled numba's parallel code twice)
+    n_units = (n_rob + LANES - 1) // LANES if blocks else n_rob
+    for u in prange(n_units):
+        # np.int64: numba types u as int64 when it types the loop, then as uint64 in the
+        # parallel body it outlines (and would compile the callees twice, tests/batch)
+        i0, nl = _unit(np.int64(u), n_units, n_rob, blocks)
+        scratch = np.zeros((LANES if blocks else 1, 44, 3))  # each robot's, as _run_one's
+        if blocks:  # blocks of as many robots as can be (8 to 16 each)
             rblk = np.empty(ROBOT_SIZE * LANES)
             sblk = np.zeros(STATE_ROWS * LANES)
             flags = np.zeros((5, LANES), dtype=np.int64)
             t_plant = np.zeros(LANES)
             _run_block(
-                np.int64(i0), nl, scratch, rblk, sblk, flags, t_plant, plant_kind, robots, q0,
-                ref_q, ref_dq, ref_of, n_periods, on, dt, substeps, limit, fric, q_range,
-                max_error, resolution, noisy, noise_q, noise_dq, kind, gains, state, knots,
-                start, inv_h, coef, active, rec_q, rec_qt, rec_dq, rec_tau, rec_x, rec_terms,
-                status, n_done, q_end, t_end, ref_ddq, model, summary, ref_x, win, n_win, acc,
+                i0, nl, scratch, rblk, sblk, flags, t_plant, plant_kind, robots, q0, ref_q,
+                ref_dq, ref_of, n_periods, on, dt, substeps, limit, fric, q_range, max_error,
+                resolution, noisy, noise_q, noise_dq, kind, gains, state, knots, start, inv_h,
+                coef, active, rec_q, rec_qt, rec_dq, rec_tau, rec_x, rec_terms, status, n_done,
+                q_end, t_end, ref_ddq, model, summary, ref_x, win, n_win, acc,
             )  # fmt: skip
-        return
-    for i in prange(n_rob):
-        scratch = np.zeros((44, 3))  # the robot's state, readings, errors, torques, work
-        for j in range(3):  # the true angles (row 1, the velocities: zeros), one by one:
-            scratch[0, j] = q0[i, j]  # an array assignment compiles numba's string code
-        # np.int64: numba types i as int64 when it types the loop, then as uint64 in the
-        # parallel body it outlines (and would compile _run_one twice, tests/batch)
-        _run_one(
-            np.int64(i), scratch, plant_kind, robots, plants, q0, ref_q, ref_dq, ref_of,
-            n_periods, on, dt, substeps, limit, fric, q_range, max_error, resolution, noisy,
-            noise_q, noise_dq, kind, gains, state, knots, start, inv_h, coef, active, rec_q,
-            rec_qt, rec_dq, rec_tau, rec_x, rec_terms, status, n_done, q_end, t_end, ref_ddq,
-            model, summary, ref_x, win, n_win, acc,
-        )  # fmt: skip
+        else:
+            for j in range(3):  # the true angles (row 1, the velocities: zeros), one by one:
+                scratch[0, 0, j] = q0[i0, j]  # an array assignment compiles numba's strings
+            _run_one(
+                i0, scratch[0], plant_kind, robots, plants, q0, ref_q, ref_dq, ref_of,
+                n_periods, on, dt, substeps, limit, fric, q_range, max_error, resolution,
+                noisy, noise_q, noise_dq, kind, gains, state, knots, start, inv_h, coef,
+                active, rec_q, rec_qt, rec_dq, rec_tau, rec_x, rec_terms, status, n_done,
+                q_end, t_end, ref_ddq, model, summary, ref_x, win, n_win, acc,
+            )  # fmt: skip
+
+
+def _unit(u: int, n_units: int, n_rob: int, blocks: bool) -> tuple[int, int]:
+    """(first robot, robots) of parallel unit u: a block of the n_rob robots spread evenly
+    over n_units blocks, or robot u alone."""
+    if not blocks:
+        return u, 1
+    i0 = (u * n_rob) // n_units
+    return i0, ((u + 1) * n_rob) // n_units - i0
 
 
 def _advance_block(
@@ -471,45 +479,42 @@ def advance(
     calls of a controller written in numpy. By blocks on the lanes where :func:`run_loop`
     would run them so, the same bits."""
     n_rob = q.shape[0]
-    if _lanes_fit(plant_kind, robots, n_rob):
-        n_blocks = (n_rob + LANES - 1) // LANES
-        for b in prange(n_blocks):  # as run_loop's blocks
-            i0 = (b * n_rob) // n_blocks
-            nl = ((b + 1) * n_rob) // n_blocks - i0
+    blocks = _lanes_fit(plant_kind, robots, n_rob)
+    n_units = (n_rob + LANES - 1) // LANES if blocks else n_rob
+    for u in prange(n_units):  # as run_loop's units
+        i0, nl = _unit(np.int64(u), n_units, n_rob, blocks)
+        if blocks:
             scratch = np.zeros((LANES, 44, 3))
             rblk = np.empty(ROBOT_SIZE * LANES)
             sblk = np.zeros(STATE_ROWS * LANES)
             flags = np.zeros((5, LANES), dtype=np.int64)
             t_lane = np.zeros(LANES)
             _advance_block(
-                np.int64(i0), nl, scratch, rblk, sblk, flags, t_lane, robots, q, dq, tau,
-                alive, loaded, k, on, substeps, dt, limit, fric, q_range, status, t_plant,
-                t_end,
+                i0, nl, scratch, rblk, sblk, flags, t_lane, robots, q, dq, tau, alive, loaded,
+                k, on, substeps, dt, limit, fric, q_range, status, t_plant, t_end,
             )  # fmt: skip
-        return
-    for i in prange(n_rob):
-        if not alive[i]:
-            continue
-        side = loaded[i]
-        out9 = np.empty(9)
-        frictional = frictional_row(fric[i])
-        code, t, t_fail = plant_period(
-            plant_kind, robots[i, side], plants[i, side], q[i], dq[i], tau[i], substeps[i],
-            limit[i], fric[i], frictional, dt[i], q_range[i, 0], q_range[i, 1],
-            q_range[i, 2] == 1.0, work[i], out9, t_plant[i],
-        )  # fmt: skip
-        t_plant[i] = t
-        if code != RUNNING:
-            status[i] = code
-            alive[i] = False
-            t_end[i] = t_fail if t_fail >= 0.0 else t
-        elif k + 1 < on.shape[1] and on[i, k + 1] != loaded[i]:
-            loaded[i] = on[i, k + 1]
+        elif alive[i0]:
+            i = i0
+            side = loaded[i]
+            out9 = np.empty(9)
+            frictional = frictional_row(fric[i])
+            code, t, t_fail = plant_period(
+                plant_kind, robots[i, side], plants[i, side], q[i], dq[i], tau[i],
+                substeps[i], limit[i], fric[i], frictional, dt[i], q_range[i, 0],
+                q_range[i, 1], q_range[i, 2] == 1.0, work[i], out9, t_plant[i],
+            )  # fmt: skip
+            t_plant[i] = t
+            if code != RUNNING:
+                status[i] = code
+                alive[i] = False
+                t_end[i] = t_fail if t_fail >= 0.0 else t
+            elif k + 1 < on.shape[1] and on[i, k + 1] != loaded[i]:
+                loaded[i] = on[i, k + 1]
 
 
 #: ``range`` here; ``numba.prange`` in the compiled loop.
 prange = range
 
 #: The functions :mod:`.kernels` compiles, in order (each may call the ones before).
-HELPERS: tuple[str, ...] = ("_lanes_fit", "_block_step", "_block_period", "_run_block",
+HELPERS: tuple[str, ...] = ("_lanes_fit", "_unit", "_block_step", "_block_period", "_run_block",
                             "_advance_block", "advance", "run_loop")  # fmt: skip
