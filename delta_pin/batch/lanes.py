@@ -211,8 +211,9 @@ def _block(
     for ln in range(LANES):
         i = min(i0 + ln, n - 1)
         for j in range(3):
-            sblk[(SC_AT + j) * LANES + ln] = math.sin(q[i, j])
-            sblk[(SC_AT + 3 + j) * LANES + ln] = math.cos(q[i, j])
+            a = q[i, j]  # one load for both: LLVM makes them one sincos call
+            sblk[(SC_AT + j) * LANES + ln] = math.sin(a)
+            sblk[(SC_AT + 3 + j) * LANES + ln] = math.cos(a)
             sblk[(DQ_AT + j) * LANES + ln] = dq[i, j]
             sblk[(TAU_AT + j) * LANES + ln] = tau[i, j]
     forward_lanes(template if shared else rblk, sblk)

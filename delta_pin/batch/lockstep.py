@@ -123,8 +123,9 @@ def _run_block(
     steps are computed for all of them by one call of :func:`~.lanes.forward_lanes` each
     (the bits of the one-state forward dynamics). A robot that ends (its status set) leaves
     the block; the others go on. Borrowed scratch: ``scratch`` (LANES, 44, 3) each robot's
-    as :func:`_run_one`'s, the lane blocks ``rblk`` and ``sblk``, ``flags`` (5, LANES) (the
-    payload side, running, in this plant step, its stages fine, the period's status) and
+    as :func:`_run_one`'s, the lane blocks ``rblk`` and ``sblk``, ``flags`` (6, LANES) (the
+    payload side, running, in this plant step, its stages fine, the period's status, a
+    friction term) and
     ``t_plant`` (LANES,) the plants' times [s]."""
     side, live = flags[0], flags[1]
     for ln in range(LANES):  # the spare lanes of the last block hold its last robot
@@ -133,6 +134,7 @@ def _run_block(
             scratch[ln, 0, j] = q0[i, j]
         side[ln] = 1 if on[i, 0] else 0
         pack_robot(robots[i, side[ln]], rblk, ln)
+        flags[5, ln] = 1 if frictional_row(fric[i]) else 0
     # np.int64: variables, not literals (each literal argument compiles a callee once more)
     k, running = np.int64(0), np.int64(RUNNING)
     n_live = 0
@@ -206,7 +208,8 @@ def _block_period(
     for sub in range(max_sub):
         for ln in range(LANES):
             part[ln] = 1 if live[ln] == 1 and sub < substeps[i0 + ln] else 0
-        _block_step(i0, rblk, sblk, scratch, part, fine, robots, flags[0], fric, limit, dt)
+        _block_step(i0, rblk, sblk, scratch, part, fine, robots, flags[0], flags[5], fric,
+                    limit, dt)  # fmt: skip
         for ln in range(LANES):
             if part[ln] == 0:
                 continue
@@ -233,14 +236,16 @@ def _block_step(
     fine: np.ndarray,
     robots: np.ndarray,
     side: np.ndarray,
+    frictional: np.ndarray,
     fric: np.ndarray,
     limit: np.ndarray,
     dt: np.ndarray,
 ) -> None:
     """One RK4 plant step of every robot of a block with ``part[ln]`` (its state
     scratch[ln, 0:2], the held torques scratch[ln, 6], :func:`full_rk4`'s stages in its
-    work rows scratch[ln, 13:36]): the torque limit's clip and the four stages' torques robot
-    by robot (:func:`_held`), the four stages' dynamics on the lanes. ``fine[ln]``: whether
+    work rows scratch[ln, 13:36]; ``frictional[ln]`` 1 when its friction row has a term):
+    the torque limit's clip and, with friction, the four stages' torques robot by robot
+    (:func:`_held`), the four stages' dynamics on the lanes. ``fine[ln]``: whether
     every stage's dynamics returned OK (else the step is :data:`KINEMATICS`); the stages'
     accelerations in rows 8-11 of the work rows, as :func:`_combine` reads them."""
     for ln in range(LANES):
@@ -260,15 +265,19 @@ def _block_step(
                 vp = dq if stage == 1 else w[11 + stage]
                 qs, vs = w[12], w[12 + stage]
                 _stage_state(q, dq, c, w[7 + stage], vp, qs, vs)
-            if _held(robots[i, side[ln]], qs, vs, w[16], fric[i], frictional_row(fric[i]),
-                     w) != OK:  # fmt: skip
-                fine[ln] = 0
-                continue
+            t = w[16]  # the clipped held torques, or with friction _held's sum
+            with_friction = frictional[ln] == 1
+            if with_friction:
+                if _held(robots[i, side[ln]], qs, vs, w[16], fric[i], with_friction, w) != OK:
+                    fine[ln] = 0
+                    continue
+                t = w[7]
             for j in range(3):
-                sblk[(SC_AT + j) * LANES + ln] = math.sin(qs[j])
-                sblk[(SC_AT + 3 + j) * LANES + ln] = math.cos(qs[j])
+                a = qs[j]  # one load for both: LLVM makes them one sincos call
+                sblk[(SC_AT + j) * LANES + ln] = math.sin(a)
+                sblk[(SC_AT + 3 + j) * LANES + ln] = math.cos(a)
                 sblk[(DQ_AT + j) * LANES + ln] = vs[j]
-                sblk[(TAU_AT + j) * LANES + ln] = w[7, j]
+                sblk[(TAU_AT + j) * LANES + ln] = t[j]
         forward_lanes(rblk, sblk)
         for ln in range(LANES):
             if fine[ln] == 0:
@@ -367,7 +376,7 @@ def run_loop(
         if blocks:  # blocks of as many robots as can be (8 to 16 each)
             rblk = np.empty(ROBOT_SIZE * LANES)
             sblk = np.zeros(STATE_ROWS * LANES)
-            flags = np.zeros((5, LANES), dtype=np.int64)
+            flags = np.zeros((6, LANES), dtype=np.int64)
             t_plant = np.zeros(LANES)
             _run_block(
                 i0, nl, scratch, rblk, sblk, flags, t_plant, plant_kind, robots, q0, ref_q,
@@ -430,6 +439,7 @@ def _advance_block(
         side[ln] = 1 if loaded[i] else 0
         pack_robot(robots[i, side[ln]], rblk, ln)
         live[ln] = 1 if ln < nl and alive[i] else 0
+        flags[5, ln] = 1 if frictional_row(fric[i]) else 0
         for j in range(3):
             scratch[ln, 0, j], scratch[ln, 1, j], scratch[ln, 6, j] = q[i, j], dq[i, j], tau[i, j]
         t_lane[ln] = t_plant[i]
@@ -487,7 +497,7 @@ def advance(
             scratch = np.zeros((LANES, 44, 3))
             rblk = np.empty(ROBOT_SIZE * LANES)
             sblk = np.zeros(STATE_ROWS * LANES)
-            flags = np.zeros((5, LANES), dtype=np.int64)
+            flags = np.zeros((6, LANES), dtype=np.int64)
             t_lane = np.zeros(LANES)
             _advance_block(
                 i0, nl, scratch, rblk, sblk, flags, t_lane, robots, q, dq, tau, alive, loaded,

@@ -134,6 +134,8 @@ def _acc(
 ) -> int:
     """ddq [rad/s^2] under the held torques tau plus the friction at dq (:func:`_held`);
     ``w`` (23, 3) the scratch (rows 0-4: M, c, G; 5: X; 6-7, 19-22: :func:`_held`'s)."""
+    if not frictional:  # tau as it is (_held would copy it)
+        return forward_dynamics_into(robot, q, dq, tau, ddq, w[5], w[0:3], w[3], w[4])
     st = _held(robot, q, dq, tau, fric, frictional, w)
     if st != OK:
         for j in range(3):
