@@ -106,7 +106,7 @@ KERNELS = (
     "dynamics_batch",
     "forward_dynamics_batch",
 )
-HELPERS = ("_rows", "_states", "_stage", "_platform", "_solve", "position_into")
+HELPERS = ("_rows", "_states", "_forward_shapes", "_stage", "_platform", "_solve", "position_into")
 
 #: ``range`` here; ``numba.prange`` in the compiled batch kernels.
 prange = range
@@ -360,15 +360,7 @@ def forward_dynamics_batch(
     outputs ddq and X (N, 3), status (N,) int. One state per parallel iteration. Returns
     :data:`SHAPE` (nothing written) unless the shapes agree, else :data:`OK`."""
     n = q.shape[0]
-    if not (
-        _rows(robots, n)
-        and _states(q, n)
-        and _states(dq, n)
-        and _states(tau, n)
-        and _states(ddq_out, n)
-        and _states(x_out, n)
-        and status_out.shape[0] == n
-    ):
+    if not _forward_shapes(robots, q, dq, tau, ddq_out, x_out, status_out):
         return SHAPE
     shared = robots.shape[0] == 1
     for i in prange(n):
@@ -386,3 +378,26 @@ def _rows(robots: np.ndarray, n: int) -> bool:
 def _states(a: np.ndarray, n: int) -> bool:
     """``a`` is (n, 3)."""
     return bool(a.shape[0] == n and a.shape[1] == 3)
+
+
+def _forward_shapes(
+    robots: np.ndarray,
+    q: np.ndarray,
+    dq: np.ndarray,
+    tau: np.ndarray,
+    ddq_out: np.ndarray,
+    x_out: np.ndarray,
+    status_out: np.ndarray,
+) -> bool:
+    """The arguments of :func:`forward_dynamics_batch` (and of the lane kernel's) agree:
+    robots (1 or N, ROBOT_SIZE), the states and outputs (N, 3), the status (N,)."""
+    n = q.shape[0]
+    return bool(
+        _rows(robots, n)
+        and _states(q, n)
+        and _states(dq, n)
+        and _states(tau, n)
+        and _states(ddq_out, n)
+        and _states(x_out, n)
+        and status_out.shape[0] == n
+    )

@@ -22,7 +22,7 @@ import numpy as np
 
 from .bodies import _arm_at, _axial, _axial_terms, _empty, _rates_at, _rod_at
 from .chain_kinematics import _kinematics_at
-from .closed_form import Acc, _platform, _rows, _solve, _states, forward_dynamics_into
+from .closed_form import Acc, _forward_shapes, _platform, _solve, forward_dynamics_into
 from .layout import CHAIN_SIZE, CHAINS_AT, CROSS_AT, OK, ROBOT_SIZE, ROD_AT, SHAPE
 
 __all__ = [
@@ -145,15 +145,7 @@ def forward_dynamics_lanes(
     :data:`~delta_pin.batch.closed_form.SHAPE` (nothing written) unless the shapes agree,
     else :data:`~delta_pin.batch.closed_form.OK`."""
     n = q.shape[0]
-    if not (
-        _rows(robots, n)
-        and _states(q, n)
-        and _states(dq, n)
-        and _states(tau, n)
-        and _states(ddq_out, n)
-        and _states(x_out, n)
-        and status_out.shape[0] == n
-    ):
+    if not _forward_shapes(robots, q, dq, tau, ddq_out, x_out, status_out):
         return SHAPE
     shared = robots.shape[0] == 1
     template = np.empty(ROBOT_SIZE * LANES)  # the shared robot in every lane, packed once
