@@ -59,6 +59,7 @@ class _Cache:
         self.paths: dict[tuple[Any, ...], tuple[CartesianTrajectory, Any]] = {}
         self.scenarios: dict[tuple[Any, ...], Any] = {}
         self.refs: dict[tuple[Any, ...], SampledReference] = {}
+        self.refs_of_path: dict[tuple[Any, ...], SampledReference] = {}
 
     def cycle(
         self, config: RunConfig, cycle: Any, params: DeltaParameters
@@ -152,11 +153,20 @@ class _Cache:
     def reference(
         self, traj: CartesianTrajectory, dt: float, duration: float | None
     ) -> SampledReference:
+        """The reference of one of :meth:`cycle`'s paths sampled every dt [s] for
+        ``duration`` [s] (None: the path's own), one per path, geometry and payload flags
+        (the samples from the process-wide store, shared by paths of the same geometry)."""
         from ..sweep.planning import canonical_json
 
+        # a path of :meth:`cycle` lives as long as this cache, so its id is a key: one JSON
+        # text a path, not one a case (a tenth of a batch's preparation)
+        fast = (id(traj), dt, duration)
+        if fast in self.refs_of_path:
+            return self.refs_of_path[fast]
         data = traj.to_dict()
         key = (canonical_json(data), traj.params, dt, duration)
         if key in self.refs:
+            self.refs_of_path[fast] = self.refs[key]
             return self.refs[key]
         # the path's samples do not depend on the payload flags of its segments (a random
         # schedule gives each seed its own): one precompute per geometry, the flags per cycle
@@ -167,7 +177,7 @@ class _Cache:
         flags = np.asarray(traj.payload_active(ref.t), dtype=bool)
         if not np.array_equal(flags, ref.payload):
             ref = replace(ref, payload=flags)
-        self.refs[key] = ref
+        self.refs[key] = self.refs_of_path[fast] = ref
         return ref
 
 
