@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from .._version import __version__
+from ..batch.lockstep import LANE_MIN
 from ..errors import InvalidParameterError, SweepEngineError, SweepWriteError
 from ..progress import ProgressBar
 from ..provenance import provenance
@@ -34,6 +35,7 @@ __all__ = [
     "SweepReport",
     "run_sweep",
     "run_cases",
+    "chunk_size",
     "as_spec",
     "max_workers",
     "check_workers",
@@ -203,6 +205,16 @@ def _lost_row(case: Case, reason: str) -> dict[str, Any]:
     return row
 
 
+def chunk_size(left: int, workers: int, chunk: int = DEFAULT_CHUNK) -> int:
+    """Cases a batch chunk of a sweep holds when ``left`` cases are to run on ``workers``:
+    up to ``chunk``, fewer when the cases left would not give every worker four chunks, but
+    not fewer than the lanes' :data:`~delta_pin.batch.lockstep.LANE_MIN` as long as every
+    worker still gets one (a chunk of fewer runs robot by robot, several times slower a
+    robot: docs/batch.md)."""
+    spread = -(-left // (4 * workers))
+    return max(1, min(chunk, max(spread, min(LANE_MIN, left // workers))))
+
+
 def run_cases(
     plan: Plan,
     out: str | Path,
@@ -216,8 +228,8 @@ def run_cases(
 ) -> SweepReport:
     """Run the cases of ``plan`` not yet in ``out`` on ``engine``; see :func:`run_sweep`.
     With ``batch``, each task is a chunk of up to ``chunk`` cases on the batch engine
-    (:func:`~delta_pin.sweep.worker.run_chunk`; fewer when the cases left would not give
-    every worker four chunks); without, one case on the single-case path.
+    (:func:`~delta_pin.sweep.worker.run_chunk`; :func:`chunk_size` says how many); without,
+    one case on the single-case path.
     ``check_sample``: after the run, that many of its batch-engine cases (a seeded sample)
     run again on the single-case path here; the largest relative difference of their
     metrics goes into the session's ``batch_check`` in the manifest.
@@ -273,8 +285,7 @@ def run_cases(
         stream: Iterator[Any] | None = None
         try:
             if batch:  # chunks small enough that every worker gets several
-                left = plan.n_cases - skipped
-                size = max(1, min(chunk, -(-left // (4 * engine.workers))))
+                size = chunk_size(plan.n_cases - skipped, engine.workers, chunk)
                 tasks: Iterator[Any] = (Chunk(c) for c in _chunks(todo, size))
                 args = (runs_dir, threads_per_worker(engine))
                 stream = engine.map_unordered(run_chunk, tasks, args, _lost_rows)
