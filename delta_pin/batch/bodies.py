@@ -286,9 +286,12 @@ def _rod_at(
         (x[1] + rp * uy - elbow[1]) * inv,
         (x[2] - elbow[2]) * inv,
     )
-    col0 = _column(jac, 0, k, da, inv)  # d d / d q_j
-    col1 = _column(jac, 1, k, da, inv)
-    col2 = _column(jac, 2, k, da, inv)
+    # d d / d q_j; the indices as int64 variables: numba compiles a callee once for each
+    # literal argument (12 copies of _column, one a column and chain index, before)
+    kk = np.int64(k)
+    col0 = _column(jac, np.int64(0), kk, da, inv)
+    col1 = _column(jac, np.int64(1), kk, da, inv)
+    col2 = _column(jac, np.int64(2), kk, da, inv)
     du, dv, dz = _dot(d, u), _dot(d, v), d[2]
     c2sq = du * du + dz * dz
     rc = 1.0 / c2sq
