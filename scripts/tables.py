@@ -1079,7 +1079,10 @@ def kernel_cost() -> str:
     lanes = ops[f"kernel: forward_dynamics_lanes, N={n}, 1 thread"]
     lines = [
         f"- On one thread the lane kernel's forward dynamics, 16 states a vector loop, costs "
-        f"{per_state / lanes:.1f} times less than state by state, to the same bits.",
+        f"{per_state / lanes:.1f} times less than state by state, to the same bits: a call of "
+        f"its 16 lanes on one thread costs as much as {16 * lanes / per_state * 2:.1f} states "
+        "one by one on two threads (the closed loop's fewest robots on the lanes, "
+        "`lockstep.LANE_MIN`, is set from this).",
         f"- FullModel's three terms cost {ops['FullModel: M_r, C_r dq, G_r'] / kernel:.0f} times "
         f"one Python call of the kernel, `FullPlant.forward_dynamics` "
         f"{ops['FullPlant.forward_dynamics'] / forward:.0f} times the kernel's forward dynamics "
