@@ -686,7 +686,43 @@ def batch_throughput() -> str:
             f"- First use in a fresh process with an empty cache (compile): "
             f"{data['first_use_compile_s']:.0f} s."
         )
+    lines.append("- Against the engine's targets: " + "; ".join(_batch_targets(data)) + ".")
     return text + "\n" + "\n".join(lines) + "\n" + _made_by("bench_batch")
+
+
+def _batch_targets(data: dict[str, Any]) -> list[str]:
+    """The throughput table's figures beside the targets set for the engine (issue 18):
+    N = 1000 metrics only >= 150 times the single-case loop and >= 25 times MuJoCo's
+    rollout, N = 1 >= 20 times, memory <= 2 kB a case, first compile <= 30 s."""
+    single, mj = data["single_case_loop_robot_s_per_s"], data["mujoco_rollout_robot_s_per_s"]
+    by_n = {r["n_cases"]: r for r in data["batch"]}
+
+    def verdict(value: float, target: float, more: bool = True) -> str:
+        return "met" if (value >= target if more else value <= target) else "missed"
+
+    out = []
+    if 1000 in by_n:
+        k = by_n[1000]["not_recorded_robot_s_per_s"] / single
+        out.append(f"N = 1000 {k:.0f} times the single-case loop (150: {verdict(k, 150)})")
+        if mj:
+            m = by_n[1000]["not_recorded_robot_s_per_s"] / mj
+            out.append(f"{m:.0f} times MuJoCo's rollout (25: {verdict(m, 25)})")
+    if 1 in by_n:
+        first = by_n[1]["not_recorded_robot_s_per_s"] / single
+        again = data["n1_second_case_robot_s_per_s"]
+        if again is None:
+            out.append(f"N = 1 {first:.1f} times (20: {verdict(first, 20)})")
+        else:
+            second = again / single
+            out.append(f"N = 1 {first:.1f} times for the first case of a cycle, {second:.1f} for "
+                       f"a second (20: {verdict(first, 20)}, {verdict(second, 20)})")  # fmt: skip
+    big = max(data["memory_not_recorded"], key=lambda m: m["n_cases"])
+    out.append(f"memory {big['kB_per_case']:.3g} kB a case at N = {big['n_cases']:g} "
+               f"(2: {verdict(big['kB_per_case'], 2.0, more=False)})")  # fmt: skip
+    if data["first_use_compile_s"] is not None:
+        c = data["first_use_compile_s"]
+        out.append(f"first compile {c:.0f} s (30: {verdict(c, 30.0, more=False)})")
+    return out
 
 
 def sweep_throughput() -> str:
