@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import InfeasibleTimingError, OptionalDependencyError
+from ..errors import InfeasibleTimingError, InvalidParameterError, OptionalDependencyError
 from ..robot import kinematics
 from ..robot.parameters import DeltaParameters, as_params
 from ..trajectory.cycle import CartesianTrajectory
@@ -328,7 +328,17 @@ def _plan_line(
     sd = np.abs(np.asarray(sd, dtype=float))
     sd[0] = sd[-1] = 0.0  # from rest to rest, exactly
     ds = np.diff(grid)
-    t = np.concatenate([[0.0], np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))])
+    with np.errstate(divide="ignore", over="ignore"):  # checked below
+        t = np.concatenate([[0.0], np.cumsum(2.0 * ds / (sd[:-1] + sd[1:]))])
+    if not np.isfinite(t).all():  # a speed along the path rounded to zero (or its time to inf)
+        if vel is not None:
+            raise InvalidParameterError(
+                "velocity_limit_rad_per_s",
+                vel.tolist(),
+                f"limits [rad/s] high enough for a finite timing: under these, segments"
+                f"[{line.index}]'s speed along the path rounds to zero",
+            )
+        raise _infeasible(line, path, inv_dyn, tau, "its timing is not finite")
     sdd = (sd[1:] ** 2 - sd[:-1] ** 2) / (2.0 * ds)
     sd_max = np.sqrt(np.maximum(np.asarray(feasible, dtype=float)[:, 1], 0.0))
     sd_stop = np.sqrt(np.maximum(np.asarray(stop, dtype=float)[:, 1], 0.0))

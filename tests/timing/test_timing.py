@@ -174,6 +174,9 @@ def test_any_limit_is_taken_or_refused_with_a_typed_error(value: Any) -> None:
         ({"grid": 10**9}, "grid"),
         ({"grid": 2.5}, "grid"),
         ({"velocity_limit_rad_per_s": [1.0, 0.0, 1.0]}, "velocity_limit_rad_per_s"),
+        # positive, but so low that the path's speed rounds to zero (found by hypothesis)
+        ({"velocity_limit_rad_per_s": 1e-100}, "velocity_limit_rad_per_s"),
+        ({"velocity_limit_rad_per_s": 1e-320}, "velocity_limit_rad_per_s"),
         ({"coulomb_N_m": float("nan")}, "coulomb_N_m"),
     ],
 )
